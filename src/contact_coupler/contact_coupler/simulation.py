@@ -23,6 +23,7 @@ from vehicle_track_sim.core.vehicle_track import VehicleTrack
 
 from .core.coupling import CouplingDivergence, CouplingSettings, couple_step
 from .core.stats import contact_statistics
+from .observe import Sample, layout_of
 from .scenario import Scenario, ScenarioError
 
 SPEED_RATIO_WARNING = 0.7  # v/c above which the line's dynamic amplification grows sharply
@@ -125,8 +126,9 @@ def build(s: Scenario) -> tuple[Catenary, Pantograph, InProcessTransport]:
     return cat, pan, InProcessTransport(cat, pan, offset, vt)
 
 
-def run(s: Scenario, progress=None) -> RunResult:
-    """Run the scenario; ``progress(fraction)`` is called now and then.
+def run(s: Scenario, progress=None, observers=()) -> RunResult:
+    """Run the scenario; ``progress(fraction)`` is called now and then; each of ``observers``
+    (see ``observe.Observer``) sees the line, every committed step and the result.
 
     A divergence or Ctrl-C does not raise: the result holds everything computed until then and
     ``failure`` says when and why the run stopped."""
@@ -162,6 +164,11 @@ def run(s: Scenario, progress=None) -> RunResult:
     zh[0], zw[0] = link.head_offset + pan.head_z, cat.contact_wire_z(x[0])
     failure = None
     done = 0
+    observers = list(observers)
+    if observers:
+        for o in observers:
+            o.begin(s, layout_of(cat))
+        _notify(observers, cat, 0, t, x, fc, zh, zw, it, sup, veh)
     step0 = time.perf_counter()
     try:
         for k in range(1, n + 1):
@@ -181,6 +188,8 @@ def run(s: Scenario, progress=None) -> RunResult:
                     f"t = {r.t:.4f} s, x = {r.x:.2f} m: contact force {r.contact_force:.3g} N "
                     f"exceeds {RUNAWAY_FORCE_N:g} N; the solution has run away")
             done = k
+            if observers:
+                _notify(observers, cat, k, t, x, fc, zh, zw, it, sup, veh)
             if progress is not None and k % 200 == 0:
                 progress(k / n)
     except (CatenaryDivergence, CouplingDivergence, CableConvergenceError) as e:
@@ -209,7 +218,19 @@ def run(s: Scenario, progress=None) -> RunResult:
                     peak_memory_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
                     speed_ratio=ratio,
                     n_dof=cat.ndof)
-    return RunResult(s, t[:m], x[:m], fc[:m], zh[:m], zw[:m], it[:m], res[:m], sup[:m],
-                     cat.X_static[cat.mesh.cw_supports, 0],
-                     None if veh is None else {k: a[:m] for k, a in veh.items()},
-                     stats, run_info, warnings, failure)
+    result = RunResult(s, t[:m], x[:m], fc[:m], zh[:m], zw[:m], it[:m], res[:m], sup[:m],
+                       cat.X_static[cat.mesh.cw_supports, 0],
+                       None if veh is None else {k: a[:m] for k, a in veh.items()},
+                       stats, run_info, warnings, failure)
+    for o in observers:
+        o.end(result)
+    return result
+
+
+def _notify(observers, cat, k, t, x, fc, zh, zw, it, sup, veh) -> None:
+    sample = Sample(k, float(t[k]), float(x[k]), float(fc[k]), float(zh[k]), float(zw[k]),
+                    int(it[k]), sup[k],
+                    None if veh is None else {name: a[k] for name, a in veh.items()})
+    nodes = cat.x.reshape(-1, 3) if any(o.wants_geometry(k) for o in observers) else None
+    for o in observers:
+        o.step(sample, nodes)
