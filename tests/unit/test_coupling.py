@@ -11,7 +11,6 @@ class LinearPair:
 
     def __init__(self, z_wire0, c_wire, z_head0, c_head, impedance=True):
         self.zw0, self.cw, self.zh0, self.ch = z_wire0, c_wire, z_head0, c_head
-        self.commits = 0
         if not impedance:  # a transport without the optional method
             self.catenary_trial_impedance = None
             del self.catenary_trial_impedance
@@ -24,11 +23,8 @@ class LinearPair:
         fc = max(Ks * (z0 - self.zw0) / (1.0 + Ks * (self.cw - c)), 0.0)
         return self.zw0 + self.cw * fc, self.cw, fc
 
-    def pantograph_trial(self, t, fc):
-        return self.zh0 + self.ch * fc, self.ch
-
-    def commit(self):
-        self.commits += 1
+    def head_response(self, t):
+        return self.zh0, self.ch
 
 
 SETTINGS = CouplingSettings(stiffness=5.0e4, tolerance=1e-10, max_iterations=30)
@@ -42,7 +38,6 @@ def test_converges_to_the_exact_contact_force(impedance):
     r = couple_step(pair, SETTINGS, 5e-4, 10.0, fc_guess=120.0)
     assert r.contact_force == pytest.approx(exact, rel=1e-9)
     assert r.contact_force == pytest.approx(penalty_force(r.z_head, r.z_wire, Ks), abs=1e-5)
-    assert pair.commits == 1
     assert r.iterations == (1 if impedance else r.iterations)
     assert r.iterations <= 3
 
@@ -59,4 +54,3 @@ def test_an_unreachable_tolerance_is_reported_with_time_and_position():
     s = CouplingSettings(stiffness=5.0e4, tolerance=1e-30, max_iterations=3)
     with pytest.raises(CouplingDivergence, match=r"t = 0\.0005 s, x = 10\.00 m"):
         couple_step(pair, s, 5e-4, 10.0, fc_guess=120.0)
-    assert pair.commits == 0

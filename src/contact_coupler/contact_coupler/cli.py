@@ -119,6 +119,19 @@ def _parser() -> argparse.ArgumentParser:
                    help="override a dotted scenario key, e.g. simulation.speed_kmh=280 (VALUE "
                         "is read as YAML); repeatable")
     p.add_argument("--quiet", action="store_true", help="no progress display on stderr")
+    p.add_argument("--graph", action="store_true",
+                   help="run as the ROS 2 node graph: the catenary, vehicle_track and coupler "
+                        "nodes in three processes, in lockstep over topics")
+    p.add_argument("--ros-domain", metavar="ID", type=int,
+                   help="with --graph: the ROS_DOMAIN_ID to use (default: a free one, so that "
+                        "parallel runs never meet)")
+    p.add_argument("--ros-discovery", metavar="RANGE", default="LOCALHOST",
+                   choices=("LOCALHOST", "SUBNET", "SYSTEM_DEFAULT"),
+                   help="with --graph: ROS_AUTOMATIC_DISCOVERY_RANGE (default LOCALHOST: no "
+                        "packet leaves the machine)")
+    p.add_argument("--partner-timeout", metavar="SECONDS", type=float, default=5.0,
+                   help="with --graph: a node silent this long is taken as lost and the run "
+                        "stops (default 5)")
     p.set_defaults(handler=_cmd_run)
 
     for name, module, what in (("validate", "validation", "run the EN 50318 validation cases"),
@@ -191,35 +204,47 @@ def parse_overrides(items: list[str]) -> dict[str, object]:
 
 def _cmd_run(args: argparse.Namespace, extra: list[str]) -> int:
     s = load_scenario(args.scenario, parse_overrides(args.overrides))
-    # Imported here: the physics takes a second to import, which a mistyped scenario, `railcat
-    # scenarios` and `--version` need not wait for.
-    from .simulation import run, speed_ratio
-
     out = args.out if args.out is not None else Path("recordings") / s.name
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise UsageError(f"--out {str(out)!r}: cannot create the output directory: "
                          f"{e.strerror or e}") from None
+    if args.graph:
+        from .graph.launcher import run_graph
+        return run_graph(args, s, out)
+    return run_and_report(s, out, args.overrides, quiet=args.quiet)
+
+
+def run_and_report(s, out: Path, overrides: list[str], quiet: bool = False, link=None,
+                   observers=(), banner: str = "") -> int:
+    """Run scenario ``s`` (in-process, or through ``link``), print its progress and statistics,
+    write the outputs to ``out``; the exit status. Shared by ``railcat run`` and the graph's
+    coupler node, so that both report alike."""
+    # Imported here: the physics takes a second to import, which a mistyped scenario, `railcat
+    # scenarios` and `--version` need not wait for.
+    from .simulation import run, speed_ratio
 
     print(f"railcat run {s.name}: {s.description}")
     print(f"  scenario file    {s.source_path}")
-    if args.overrides:
-        print(f"  overrides        {' '.join(args.overrides)}")
+    if overrides:
+        print(f"  overrides        {' '.join(overrides)}")
     print(f"  speed            {s.simulation.speed_kmh:g} km/h ({s.speed:.2f} m/s)")
     print(f"  speed ratio v/c  {speed_ratio(s):.3f} (contact-wire wave speed "
           f"{s.catenary.wave_speed:.1f} m/s)")
+    if banner:
+        print(banner)
     print(f"  output           {out}", flush=True)
 
     sim = s.simulation
     progress = _Progress(sys.stderr, (sim.end_position - sim.start_position) / s.speed,
-                         enabled=not args.quiet)
+                         enabled=not quiet)
     progress(0.0)
-    result = run(s, progress=progress)
+    result = run(s, progress=progress, observers=observers, link=link)
     progress.finish(result.run)
 
     try:
-        written = _write_outputs(out, result, args.overrides)
+        written = _write_outputs(out, result, overrides)
     except OSError as e:
         _error(f"cannot write the outputs to {out}: {e}")
         return EXIT_FAILED

@@ -1,21 +1,23 @@
 """Iterative pantograph-catenary coupling of one time step (seed Section 3, steps 6-1 to 6-12).
 
-Each step from t to t + dt. First, when the transport offers it, an impedance trial: the
-pantograph's trial at zero force gives its head height z0 and compliance c (it is linear, so
-its head stands at z0 + c fc under any force), and the catenary solves its step with the contact
-law of seed Eq. 18 built in, fc = Ks max(z0 + c fc - z_wire, 0); the pantograph's trial under
-that fc then closes the step, usually in this one iteration. Otherwise (or if that check
-fails), the fixed-point scheme of seed Section 3 accelerated by Newton: guess fc (the last
-converged one), ask both subsystems for a trial under it, compute the penalty force from the
-head's and wire's trial heights and correct fc until the two agree. Both subsystems report
-their interface compliance (d height / d fc), so the correction is a Newton step on
+Each step from t to t + dt. The pantograph is linear, so one trial of it at zero contact force
+gives its head height z0 and compliance c, and under any force fc its head stands at
+z0 + c fc (``head_response``). First, when the transport offers it, an impedance trial: the
+catenary solves its step with the contact law of seed Eq. 18 built in,
+fc = Ks max(z0 + c fc - z_wire, 0), which closes the step, usually in this one iteration.
+Otherwise (or if the check fails), the fixed-point scheme of seed Section 3 accelerated by
+Newton: guess fc (the last converged one), ask the catenary for a trial under it, compute the
+penalty force from the head's and wire's trial heights and correct fc until the two agree. The
+catenary reports its interface compliance (d height / d fc), so the correction is a Newton step
+on
 
     r(fc) = fc - Ks max(z_head(fc) - z_wire(fc), 0),   dr/dfc = 1 + Ks (c_wire - c_head)
 
 instead of a fixed-point sweep; a step usually converges in two trials. The step has converged
 when the mismatch |r| / Ks [m] (the penetration implied by fc against the one computed) is at
-most the scenario's ``coupling.tolerance``; then both subsystems commit. The subsystems are
-reached through a transport (in-process calls or ROS 2 topics) with the methods used below.
+most the scenario's ``coupling.tolerance``; the caller then commits both subsystems under the
+converged force. The subsystems are reached through a transport (in-process calls or ROS 2
+topics) with the methods used below; each call of the catenary is one exchange in the graph.
 """
 
 from __future__ import annotations
@@ -31,6 +33,9 @@ class CouplingDivergence(RuntimeError):
 
 
 class Transport(Protocol):
+    # (z_head at zero contact force [m], d z_head / d fc [m/N]) for the step to t_next
+    def head_response(self, t_next: float) -> tuple[float, float]: ...
+
     def catenary_trial(self, t_next: float, contact_force: float, x_contact: float
                        ) -> tuple[float, float]: ...  # (z_wire [m], d z_wire / d fc [m/N])
 
@@ -38,11 +43,6 @@ class Transport(Protocol):
     def catenary_trial_impedance(self, t_next: float, x_contact: float, z_head0: float,
                                  c_head: float, stiffness: float
                                  ) -> tuple[float, float, float]: ...
-
-    def pantograph_trial(self, t_next: float, contact_force: float
-                         ) -> tuple[float, float]: ...  # (z_head [m], d z_head / d fc [m/N])
-
-    def commit(self) -> None: ...
 
 
 @dataclass(frozen=True)
@@ -65,26 +65,24 @@ class StepResult:
 
 def couple_step(link: Transport, s: CouplingSettings, t_next: float, x_contact: float,
                 fc_guess: float) -> StepResult:
-    """Converge the contact force of one step and commit both subsystems."""
+    """Converge the contact force of one step (the caller commits it)."""
     Ks = s.stiffness
     fc = max(fc_guess, 0.0)
+    z0, c_head = link.head_response(t_next)
     first = 1
     if hasattr(link, "catenary_trial_impedance"):
-        z0, c_head = link.pantograph_trial(t_next, 0.0)
         z_wire, _, fc = link.catenary_trial_impedance(t_next, x_contact, z0, c_head, Ks)
-        z_head, _ = link.pantograph_trial(t_next, fc)
+        z_head = z0 + c_head * fc
         r = fc - penalty_force(z_head, z_wire, Ks)
         if abs(r) / Ks <= s.tolerance:
-            link.commit()
             return StepResult(t_next, x_contact, fc, z_head, z_wire, 1, abs(r) / Ks)
         first = 2
     for k in range(first, s.max_iterations + 1):
         z_wire, c_wire = link.catenary_trial(t_next, fc, x_contact)
-        z_head, c_head = link.pantograph_trial(t_next, fc)
+        z_head = z0 + c_head * fc
         f_pen = penalty_force(z_head, z_wire, Ks)
         r = fc - f_pen
         if abs(r) / Ks <= s.tolerance:
-            link.commit()
             return StepResult(t_next, x_contact, fc, z_head, z_wire, k, abs(r) / Ks)
         slope = 1.0 + Ks * (c_wire - c_head) if f_pen > 0.0 else 1.0
         fc = max(fc - r / slope, 0.0)

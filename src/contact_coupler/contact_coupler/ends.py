@@ -1,0 +1,132 @@
+"""The two ends of the coupling, each around its cores, as the coupler sees them.
+
+``CatenaryEnd`` (the line) and ``VehicleEnd`` (pantograph on the vehicle on the track) hold
+every piece of state of their subsystem and answer the few questions of the coupling step
+(``core.coupling``). The in-process run calls them directly (``InProcessTransport``); in the
+ROS 2 graph each lives in its own node, which turns a request message into one of these calls
+and the answer into a reply. Both paths therefore do the same arithmetic in the same order and
+give the same numbers.
+
+The pantograph is linear (three masses on linear springs and dampers; the aerodynamic force
+depends on speed only): under a contact force fc its head stands at z0 + c fc, with z0 and c
+from one trial at zero force. ``VehicleEnd.head_response`` gives those, and the coupling
+iteration needs no further pantograph trial; ``commit(t, fc)`` makes the pantograph's trial
+under the converged force and commits it.
+
+The vehicle and track are advanced once per step under the pantograph's force on the roof from
+the last committed step: lagged by one step, harmless as the car body is ~3000 times heavier
+than the pantograph (seed Section 3). The pantograph feels the roof's motion relative to its
+settled position at t = 0.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from catenary_sim.core.model import Catenary
+from vehicle_track_sim.core.pantograph import Pantograph
+from vehicle_track_sim.core.vehicle_track import VehicleTrack
+
+from .observe import LineLayout, layout_of
+from .scenario import Scenario, ScenarioError
+
+VEHICLE_KEYS = ("car_body_z", "car_body_pitch", "roof_z", "wheel_rail_forces")
+
+
+def static_contact_force(s: Scenario) -> float:
+    """The pantograph's static contact force at t = 0 [N] (static uplift minus weights, plus
+    the aerodynamic force at the scenario's speed)."""
+    return Pantograph(s.pantograph, s.simulation.time_step,
+                      s.simulation.speed_kmh).static_contact_force()
+
+
+class CatenaryEnd:
+    """The catenary: trials of the step, commit, and what the observers see."""
+
+    def __init__(self, s: Scenario):
+        dt, x0 = s.simulation.time_step, s.simulation.start_position
+        self.catenary = cat = Catenary(s.catenary, dt)
+        cat.start(static_contact_force(s), x0)
+        self.z_wire0 = cat.contact_wire_z(x0)
+        self.n_supports = cat.mesh.cw_supports.size
+
+    def layout(self) -> LineLayout:
+        return layout_of(self.catenary)
+
+    def trial_impedance(self, t_next, x_contact, z_head0, c_head, stiffness):
+        """(z_wire, d z_wire / d fc, fc) with the contact law in the solve (seed Eq. 18)."""
+        cat = self.catenary
+        z, c = cat.trial(t_next, 0.0, x_contact, impedance=(z_head0, c_head, stiffness))
+        return z, c, cat.contact_force
+
+    def trial(self, t_next, contact_force, x_contact):
+        """(z_wire, d z_wire / d fc) under a given contact force."""
+        return self.catenary.trial(t_next, contact_force, x_contact)
+
+    def commit(self, geometry: bool):
+        """Commit the last trial; (support uplift (supports,) [m], nodes (n, 3) or None)."""
+        cat = self.catenary
+        cat.commit()
+        return cat.support_uplift(), (cat.x.reshape(-1, 3) if geometry else None)
+
+
+class VehicleEnd:
+    """The pantograph on the roof of the vehicle on the track (or on a fixed roof)."""
+
+    def __init__(self, s: Scenario):
+        dt, x0 = s.simulation.time_step, s.simulation.start_position
+        self.pantograph = pan = Pantograph(s.pantograph, dt, s.simulation.speed_kmh)
+        self.static_force = pan.static_contact_force()
+        pan.set_static(self.static_force)
+        self.head_z0 = pan.head_z  # head displacement from the pantograph's own datum
+        self.vehicle_track = vt = None
+        if s.vehicle_track is not None:
+            v = s.vehicle_track
+            try:
+                vt = VehicleTrack(v.vehicle, v.track, v.irregularity, s.speed, dt,
+                                  x0=x0 - v.pantograph_position,
+                                  pantograph_offset=v.pantograph_position, substep=v.substep)
+            except ValueError as e:  # only the explicit method's stability limit fails here
+                raise ScenarioError(f"{s.source_path}: vehicle_track.{e}") from None
+            self.vehicle_track = vt
+        self._roof_z0 = 0.0 if vt is None else vt.roof_z
+        self._roof = (0.0, 0.0)
+        self._roof_t = None
+        self._roof_force = 0.0
+        self._trial_fc = None  # force of the pantograph's pending trial
+
+    def _advance_roof(self, t_next: float) -> None:
+        if self.vehicle_track is not None and self._roof_t != t_next:
+            z, v = self.vehicle_track.trial(t_next, self._roof_force)
+            self._roof, self._roof_t = (z - self._roof_z0, v), t_next
+
+    def head_response(self, t_next: float) -> tuple[float, float]:
+        """(z0, c): head displacement at zero contact force and d z / d fc for the step."""
+        self._advance_roof(t_next)
+        self._trial_fc = 0.0
+        return self.pantograph.trial(t_next, 0.0, *self._roof)
+
+    def commit(self, t_next: float, contact_force: float) -> dict | None:
+        """Commit the step under the converged force; the vehicle's state (or None)."""
+        self._advance_roof(t_next)
+        pan = self.pantograph
+        if self._trial_fc != contact_force:
+            pan.trial(t_next, contact_force, *self._roof)
+        pan.commit()
+        self._trial_fc = None
+        vt = self.vehicle_track
+        if vt is None:
+            return None
+        vt.commit()
+        # dynamic force of the lowest pantograph spring and damper on the roof (up +)
+        p = pan.params
+        self._roof_force = (p.stiffnesses[-1] * (pan.u[-1] - self._roof[0])
+                            + p.dampings[-1] * (pan.v[-1] - self._roof[1]))
+        return self.vehicle_state()
+
+    def vehicle_state(self) -> dict | None:
+        vt = self.vehicle_track
+        if vt is None:
+            return None
+        return dict(car_body_z=vt.car_body_z, car_body_pitch=vt.car_body_pitch,
+                    roof_z=vt.roof_z, wheel_rail_forces=np.array(vt.wheel_rail_forces, float))
