@@ -20,4 +20,9 @@ setup(
     description='Nonlinear finite-element overhead contact line (messenger, contact wire, droppers, supports) for railcat.',
     license='Apache-2.0',
     python_requires='>=3.11',
+    entry_points={
+        'console_scripts': [
+            'catenary_node = catenary_sim.catenary_node:main',
+        ],
+    },
 )

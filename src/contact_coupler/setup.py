@@ -24,6 +24,7 @@ setup(
     entry_points={
         'console_scripts': [
             'railcat = contact_coupler.cli:main',
+            'coupler_node = contact_coupler.graph.coupler:main',
         ],
     },
 )

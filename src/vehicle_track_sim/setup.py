@@ -20,4 +20,9 @@ setup(
     description='Pantograph, vehicle and ballasted/slab track with wheel-rail contact for railcat.',
     license='Apache-2.0',
     python_requires='>=3.11',
+    entry_points={
+        'console_scripts': [
+            'vehicle_track_node = vehicle_track_sim.vehicle_track_node:main',
+        ],
+    },
 )

@@ -1,0 +1,307 @@
+"""ROS 2 node ``coupler``: runs the coupling loop of ``simulation.run`` over topics.
+
+    ros2 run contact_coupler coupler_node --ros-args --params-file ros_ws/params/railcat.yaml
+
+``RosTransport`` is the loop's link to the ``catenary`` and ``vehicle_track`` nodes: each call
+of the coupling step becomes a request and waits for the reply with the same sequence number,
+step and kind (``protocol``). Before step 0 it waits for both partners' ready messages (which
+carry their state at t = 0 and must carry this run's token) and for their request
+subscriptions to match, so no message is published before discovery. A partner that does not
+answer within ``timeout_s`` is reported by name and the run stops with its outputs written.
+
+Parameters: those of ``node_common`` and
+- ``out`` (string): output directory (default ``recordings/<scenario name>``);
+- ``quiet`` (bool): no progress display;
+- ``run_args`` (string array): further ``railcat run`` options for the recording and viewer,
+  parsed as on the command line.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+from . import node_common as nc  # first: it sets the BLAS threads before numpy loads
+
+import numpy as np  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
+from std_msgs.msg import Float64MultiArray, String  # noqa: E402
+
+from .protocol import (COMMIT, ERROR, HEAD, IMPEDANCE, KIND_NAMES, READY_QOS, ROLES,  # noqa
+                       STEP_QOS, STOP, TRIAL, layout_from_json, message, topic, unpack)
+
+STOP_WAIT_S = 2.0  # how long to wait for the partners' goodbye at the end
+
+
+class RosTransport:
+    """The coupling's view of the subsystems, over topics (see ``core.coupling.Transport``)."""
+
+    def __init__(self, node, executor, s, timeout_s: float, startup_timeout_s: float,
+                 run_token: str = ""):
+        from ..simulation import PartnerLost
+        self.PartnerLost = PartnerLost
+        self.node, self.executor, self.s = node, executor, s
+        self.dt = s.simulation.time_step
+        self.timeout = timeout_s
+        self.token = run_token
+        self.req = {r: node.create_publisher(Float64MultiArray, topic(r, "request"), STEP_QOS)
+                    for r in ROLES}
+        self.seq = dict.fromkeys(ROLES, 0)
+        self.replies = dict.fromkeys(ROLES)
+        self.ready = dict.fromkeys(ROLES)
+        for r in ROLES:
+            node.create_subscription(Float64MultiArray, topic(r, "reply"),
+                                     lambda m, r=r: self._on_reply(r, m), STEP_QOS)
+            node.create_subscription(String, topic(r, "ready"),
+                                     lambda m, r=r: self._on_ready(r, m), READY_QOS)
+        self.clock = node.create_publisher(Clock, "/clock", STEP_QOS)
+        self.commits = 0  # committed steps
+        self.exchanges = 0  # round trips (parallel requests count once)
+        self.exchange_s = 0.0  # wall time spent in them
+        self._next_head = None
+        self.lost = set()  # partners that went silent
+        self._wait_ready(startup_timeout_s)
+
+    # --- protocol ------------------------------------------------------------------------
+
+    def _on_ready(self, role, m) -> None:
+        doc = json.loads(m.data)
+        if self.token and doc.get("run_token") != self.token:
+            return  # a node of another run on the same domain: not ours
+        self.ready[role] = doc
+
+    def _on_reply(self, role, m) -> None:
+        self.replies[role] = m
+
+    def _wait_ready(self, limit: float) -> None:
+        t0 = time.monotonic()
+        while True:
+            missing = [r for r in ROLES
+                       if self.ready[r] is None or self.req[r].get_subscription_count() == 0]
+            if not missing:
+                return
+            if time.monotonic() - t0 > limit:
+                raise self.PartnerLost(
+                    f"the {' and '.join(missing)} node{'s' if len(missing) > 1 else ''} did "
+                    f"not become ready within {limit:g} s (not started, wrong ROS_DOMAIN_ID, "
+                    "or a bad scenario: see its own message)")
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def _send(self, role, step, kind, payload=()) -> None:
+        self.seq[role] += 1
+        self.replies[role] = None
+        self.req[role].publish(message(self.seq[role], step, kind, payload))
+
+    def _receive(self, roles, step, kind, limit=None, skip_older=False) -> dict:
+        limit = self.timeout if limit is None else limit
+        t0 = time.monotonic()
+        out = {}
+        while len(out) < len(roles):
+            for r in roles:
+                m = self.replies[r]
+                if r in out or m is None:
+                    continue
+                self.replies[r] = None
+                seq, rstep, rkind, payload, error = unpack(m)
+                if skip_older and seq < self.seq[r]:
+                    continue  # the answer to a request abandoned by Ctrl-C
+                if seq != self.seq[r]:
+                    raise self.PartnerLost(
+                        f"the {r} node answered request {seq} while request {self.seq[r]} "
+                        "was pending: a message was lost or reordered")
+                if rkind == ERROR:
+                    self._raise_partner_error(r, error)
+                if (rstep, rkind) != (step, kind):
+                    raise self.PartnerLost(
+                        f"the {r} node answered {KIND_NAMES.get(rkind, rkind)} of step "
+                        f"{rstep} to {KIND_NAMES[kind]} of step {step}")
+                out[r] = payload
+            if len(out) == len(roles):
+                break
+            waited = time.monotonic() - t0
+            if waited > limit:
+                silent = [r for r in roles if r not in out]
+                self.lost.update(silent)
+                raise self.PartnerLost(
+                    f"the {' and '.join(silent)} node went silent: no answer to "
+                    f"{KIND_NAMES[kind]} of step {step} (t = {step * self.dt:.4f} s) within "
+                    f"{limit:g} s")
+            self.executor.spin_once(timeout_sec=min(0.05, max(limit - waited, 0.0)))
+        self.exchanges += 1
+        self.exchange_s += time.monotonic() - t0
+        return out
+
+    def _raise_partner_error(self, role, error: str):
+        from catenary_sim.core.cable import CableConvergenceError
+        from catenary_sim.core.model import CatenaryDivergence
+        from ..core.coupling import CouplingDivergence
+        name, _, text = (error or "").partition(": ")
+        kinds = {"CatenaryDivergence": CatenaryDivergence,
+                 "CableConvergenceError": CableConvergenceError,
+                 "CouplingDivergence": CouplingDivergence}
+        if name in kinds:  # the same failure as in-process, with the same words
+            raise kinds[name](text)
+        raise self.PartnerLost(f"the {role} node failed: {error}")
+
+    def _exchange(self, role, step, kind, payload=()) -> np.ndarray:
+        self._send(role, step, kind, payload)
+        return self._receive((role,), step, kind)[role]
+
+    def _step(self, t: float) -> int:
+        return int(round(t / self.dt))
+
+    # --- the coupling's transport ---------------------------------------------------------
+
+    def start(self):
+        from ..simulation import Initial, head_offset
+        from vehicle_track_sim.vehicle_track_node import unflatten
+        c, v = self.ready["catenary"], self.ready["vehicle_track"]
+        self.head_offset = head_offset(self.s, c["z_wire0"], v["static_force"], v["head_z0"])
+        return Initial(layout_from_json(c["layout"]), c["n_dof"], v["static_force"],
+                       self.head_offset + v["head_z0"], c["z_wire0"],
+                       None if v["vehicle"] is None else unflatten(v["vehicle"]))
+
+    def head_response(self, t_next):
+        if self._next_head is not None and self._next_head[0] == t_next:
+            z0, c = self._next_head[1:]
+        else:  # step 1 (or after anything unusual): ask
+            z0, c = self._exchange("vehicle_track", self._step(t_next), HEAD, (t_next,))
+        self._next_head = None
+        return self.head_offset + float(z0), float(c)
+
+    def catenary_trial(self, t_next, contact_force, x_contact):
+        z, c = self._exchange("catenary", self._step(t_next), TRIAL,
+                              (t_next, contact_force, x_contact))
+        return float(z), float(c)
+
+    def catenary_trial_impedance(self, t_next, x_contact, z_head0, c_head, stiffness):
+        z, c, fc = self._exchange("catenary", self._step(t_next), IMPEDANCE,
+                                  (t_next, x_contact, z_head0, c_head, stiffness))
+        return float(z), float(c), float(fc)
+
+    def commit(self, t_next: float, contact_force: float, geometry: bool):
+        from vehicle_track_sim.vehicle_track_node import unflatten
+        k = self._step(t_next)
+        self.commits += 1
+        t_after = (k + 1) * self.dt  # exactly as the loop computes the next step's time
+        self._send("catenary", k, COMMIT, (1.0 if geometry else 0.0,))
+        self._send("vehicle_track", k, COMMIT, (t_next, contact_force, t_after))
+        out = self._receive(ROLES, k, COMMIT)
+        n_sup = len(self.ready["catenary"]["layout"]["support_x"])
+        cat = out["catenary"]
+        uplift = cat[:n_sup].copy()
+        nodes = cat[n_sup:].reshape(-1, 3).copy() if geometry else None
+        veh = out["vehicle_track"]
+        self._next_head = (t_after, veh[0], veh[1])
+        self.clock.publish(_clock(t_next))
+        return uplift, (unflatten(veh[2:]) if veh.size > 2 else None), nodes
+
+    def stop(self) -> dict:
+        """Tell both partners the run is over; what they saw (None where they did not answer
+        within ``STOP_WAIT_S``). Raises nothing: the run's own outcome matters more."""
+        saw = dict.fromkeys(ROLES)
+        for r in ROLES:
+            if r in self.lost:
+                continue
+            try:
+                self._send(r, 0, STOP)
+                saw[r] = int(self._receive((r,), 0, STOP, limit=STOP_WAIT_S,
+                                           skip_older=True)[r][0])
+            except self.PartnerLost:
+                saw[r] = None
+        return saw
+
+
+def _clock(t: float) -> Clock:
+    m = Clock()
+    ns = int(round(t * 1e9))
+    m.clock.sec, m.clock.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+    return m
+
+
+def main(argv: list[str] | None = None) -> int:
+    from ..cli import UsageError, run_and_report
+    from ..scenario import ScenarioError
+    from ..simulation import PartnerLost
+    nc.init(argv)
+    node = executor = link = None
+    try:
+        node = nc.Node("coupler")
+        p = nc.declare_run_parameters(node)
+        node.declare_parameter("out", "")
+        node.declare_parameter("quiet", False)
+        node.declare_parameter("run_args", nc.Parameter.Type.STRING_ARRAY)
+        try:
+            run_args = list(node.get_parameter("run_args").value)
+        except nc.rclpy.exceptions.ParameterUninitializedException:
+            run_args = []
+        executor = nc.executor_for(node)
+        try:
+            s = nc.load(p)
+            out_param = node.get_parameter("out").value
+            out = Path(out_param) if out_param else Path("recordings") / s.name
+            out.mkdir(parents=True, exist_ok=True)
+            observers = _observers(run_args, out, s)
+        except (ScenarioError, UsageError) as e:
+            nc.error("coupler", str(e))
+            return nc.EXIT_USAGE
+        except OSError as e:
+            nc.error("coupler", f"cannot create the output directory: {e}")
+            return nc.EXIT_USAGE
+        try:
+            link = RosTransport(node, executor, s, p["timeout_s"], p["startup_timeout_s"],
+                                p["run_token"])
+        except PartnerLost as e:
+            nc.error("coupler", str(e))
+            return nc.EXIT_FAILED
+        status = run_and_report(s, out, p["overrides"], quiet=node.get_parameter("quiet").value,
+                                link=link, observers=observers,
+                                banner="  graph            catenary, vehicle_track and coupler "
+                                       "nodes over ROS 2 topics")
+        saw = link.stop()
+        _write_graph_info(out, link, saw)
+        lost = [r for r in ROLES if saw[r] is not None and saw[r] != link.seq[r]]
+        if lost:
+            nc.error("coupler", "; ".join(
+                f"the {r} node saw {saw[r]} requests, {link.seq[r]} were sent"
+                for r in lost))
+            return nc.EXIT_FAILED
+        return status
+    except KeyboardInterrupt:  # before or after the run: the run itself reports its own
+        return nc.EXIT_INTERRUPTED
+    finally:
+        nc.shutdown(node, executor)
+
+
+def _observers(run_args: list[str], out: Path, s) -> list:
+    """The recording and viewer observers from ``railcat run`` options, if any."""
+    if not run_args:
+        return []
+    import argparse
+    from ..cli import UsageError
+    from .. import live
+    parser = argparse.ArgumentParser(prog="coupler run_args", add_help=False)
+    live.add_run_arguments(parser)
+    try:
+        args = parser.parse_args(run_args)
+    except SystemExit:
+        raise UsageError(f"parameter 'run_args': {run_args!r}: not valid railcat run "
+                         "recording/viewer options") from None
+    return live.observers_from_args(args, out, s)
+
+
+def _write_graph_info(out: Path, link: RosTransport, saw: dict) -> None:
+    """graph.json beside stats.json: the exchanges, their cost and the partners' counts."""
+    doc = dict(steps=link.commits, exchanges=link.exchanges,
+               exchanges_per_step=link.exchanges / max(link.commits, 1),
+               exchange_wall_s=link.exchange_s,
+               ms_per_exchange=1e3 * link.exchange_s / max(link.exchanges, 1),
+               requests_sent={r: link.seq[r] for r in ROLES},
+               requests_seen_by_partner=saw)
+    (out / "graph.json").write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

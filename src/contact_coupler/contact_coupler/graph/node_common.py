@@ -1,0 +1,100 @@
+"""What the three railcat nodes share: rclpy start-up and shutdown, the ROS parameters that
+say which scenario to run, and their exit statuses.
+
+Parameters of every node (``ros_ws/params/railcat.yaml``):
+- ``scenario`` (string): a built-in scenario name or the path of a scenario YAML file;
+- ``overrides`` (string array): ``KEY=VALUE`` scenario overrides, as ``railcat run --set``;
+- ``run_token`` (string): a token the coupler checks in each partner's ready message, so that
+  nodes of another run never join this one (empty: accept any);
+- ``timeout_s`` (double, 5): a partner that sends nothing for this long is taken as lost;
+- ``startup_timeout_s`` (double, 120): how long to wait for the others to start (the first
+  start compiles the cable kernel).
+
+rclpy's own SIGINT handler would shut the context down under the node's feet; the nodes turn
+SIGINT and SIGTERM into ``KeyboardInterrupt`` instead, so each can say goodbye to the others
+and close its files before it exits.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+
+# One BLAS thread, as the in-process run (set before numpy is first imported).
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import rclpy  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.signals import SignalHandlerOptions  # noqa: E402
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+DEFAULT_TIMEOUT_S = 5.0
+DEFAULT_STARTUP_TIMEOUT_S = 120.0
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def init(argv: list[str] | None) -> None:
+    rclpy.init(args=sys.argv if argv is None else argv,
+               signal_handler_options=SignalHandlerOptions.NO)
+    signal.signal(signal.SIGINT, _interrupt)
+    signal.signal(signal.SIGTERM, _interrupt)
+
+
+def declare_run_parameters(node: Node) -> dict:
+    """Declare the common parameters; their values."""
+    node.declare_parameter("scenario", "")
+    node.declare_parameter("overrides", Parameter.Type.STRING_ARRAY)
+    node.declare_parameter("run_token", "")
+    node.declare_parameter("timeout_s", DEFAULT_TIMEOUT_S)
+    node.declare_parameter("startup_timeout_s", DEFAULT_STARTUP_TIMEOUT_S)
+    try:
+        overrides = list(node.get_parameter("overrides").value)
+    except rclpy.exceptions.ParameterUninitializedException:
+        overrides = []
+    p = {name: node.get_parameter(name).value
+         for name in ("scenario", "run_token", "timeout_s", "startup_timeout_s")}
+    p["overrides"] = overrides
+    return p
+
+
+def load(p: dict):
+    """The scenario the parameters name; raises ScenarioError / UsageError with the reason."""
+    from ..cli import UsageError, parse_overrides
+    from ..scenario import load_scenario
+    if not p["scenario"]:
+        raise UsageError("parameter 'scenario' is not set: give a built-in scenario name or a "
+                         "scenario YAML path (-p scenario:=seed-300)")
+    for name in ("timeout_s", "startup_timeout_s"):
+        if not p[name] > 0:
+            raise UsageError(f"parameter '{name}': {p[name]!r}: must be a positive number of "
+                             "seconds")
+    return load_scenario(p["scenario"], parse_overrides(p["overrides"]))
+
+
+def error(node_name: str, text: str) -> None:
+    one_line = "; ".join(part.strip() for part in text.splitlines() if part.strip())
+    print(f"railcat {node_name}: error: {one_line}", file=sys.stderr, flush=True)
+
+
+def executor_for(node: Node) -> SingleThreadedExecutor:
+    # one executor for the node's whole life: rclpy.spin_once(node) builds one per call
+    ex = SingleThreadedExecutor()
+    ex.add_node(node)
+    return ex
+
+
+def shutdown(node: Node | None, executor: SingleThreadedExecutor | None) -> None:
+    try:
+        if executor is not None:
+            executor.shutdown(timeout_sec=0.1)
+        if node is not None:
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown()

@@ -1,0 +1,111 @@
+"""The lockstep protocol of the railcat ROS 2 graph: topics, QoS, message layouts.
+
+Three nodes: ``coupler`` (contact_coupler) runs the coupling loop; ``catenary``
+(catenary_sim) and ``vehicle_track`` (vehicle_track_sim, the pantograph on the vehicle on the
+track) each hold one end of the coupling (``contact_coupler.ends``). For each partner ROLE:
+
+- ``/railcat/ROLE/ready``   std_msgs/String, JSON, reliable + transient local (latched): sent
+  once when the partner has built its subsystem; its state at t = 0 and the run token;
+- ``/railcat/ROLE/request`` std_msgs/Float64MultiArray, coupler -> partner, reliable;
+- ``/railcat/ROLE/reply``   std_msgs/Float64MultiArray, partner -> coupler, reliable;
+- ``/clock``                rosgraph_msgs/Clock, the coupler's simulation time after each step.
+
+A request's data is ``[seq, step, kind, *payload]`` and its reply ``[seq, step, kind,
+*payload]`` with the same seq, step and kind. ``seq`` counts the requests to that partner from
+1 without gaps: a partner refuses a request whose seq is not the next one, the coupler a reply
+that does not answer its request, so a lost or reordered message stops the run with a message
+saying which. An error in a partner (a diverging catenary, say) comes back as kind ``ERROR``
+with the exception's class and text in ``layout.dim[0].label``.
+
+Per step (no Newton fallback) there are two exchanges: the catenary's impedance trial, then the
+commits of both partners in parallel; the vehicle's commit reply carries the pantograph's head
+response for the next step. Message data are ``array.array('d')``: assigning a numpy array to
+``Float64MultiArray.data`` costs about 1 ms, an array.array about 10 microseconds.
+"""
+
+from __future__ import annotations
+
+from array import array
+
+import numpy as np
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+ROLES = ("catenary", "vehicle_track")
+NODE_NAMES = {"catenary": "catenary", "vehicle_track": "vehicle_track", "coupler": "coupler"}
+
+# request kinds (catenary: IMPEDANCE, TRIAL, COMMIT, STOP; vehicle_track: HEAD, COMMIT, STOP)
+IMPEDANCE, TRIAL, COMMIT, STOP, HEAD, ERROR = 1, 2, 3, 4, 5, 9
+KIND_NAMES = {IMPEDANCE: "impedance trial", TRIAL: "trial", COMMIT: "commit", STOP: "stop",
+              HEAD: "head response", ERROR: "error"}
+
+# Only one message is ever in flight per topic (lockstep); the depth is a margin.
+STEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=16,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+# A partner is ready long before the coupler may have subscribed: the last ready message is
+# kept for late joiners.
+READY_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                       reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def topic(role: str, what: str) -> str:
+    return f"/railcat/{role}/{what}"
+
+
+def message(seq: int, step: int, kind: int, payload=(), error: str | None = None
+            ) -> Float64MultiArray:
+    m = Float64MultiArray()
+    head = array("d", (seq, step, kind))
+    if isinstance(payload, np.ndarray):
+        head.frombytes(np.ascontiguousarray(payload, dtype=float).tobytes())
+    else:
+        head.extend(payload)
+    m.data = head
+    if error is not None:
+        m.layout.dim = [MultiArrayDimension(label=error, size=0, stride=0)]
+    return m
+
+
+def unpack(m: Float64MultiArray) -> tuple[int, int, int, np.ndarray, str | None]:
+    """(seq, step, kind, payload, error text or None) of a request or reply."""
+    d = np.frombuffer(m.data, dtype=float) if len(m.data) else np.zeros(3)
+    error = m.layout.dim[0].label if m.layout.dim else None
+    return int(d[0]), int(d[1]), int(d[2]), d[3:], error
+
+
+class SequenceError(RuntimeError):
+    """A message was lost, repeated or reordered."""
+
+
+class SequenceCheck:
+    """Counts the messages of one direction and refuses any but the next."""
+
+    def __init__(self, what: str):
+        self.what, self.last = what, 0
+
+    def check(self, seq: int) -> None:
+        if seq != self.last + 1:
+            raise SequenceError(f"{self.what}: message {seq} arrived after {self.last}; "
+                                f"expected {self.last + 1} (lost, repeated or reordered)")
+        self.last = seq
+
+
+# --- the line's layout in the catenary's ready message (JSON: floats round-trip exactly) ---
+
+_LAYOUT_INDEX = ("mw_nodes", "cw_nodes", "drop_top", "drop_bot", "cw_supports", "mw_supports")
+
+
+def layout_to_json(layout) -> dict:
+    doc = {name: getattr(layout, name).tolist() for name in _LAYOUT_INDEX}
+    doc["nodes0"] = layout.nodes0.ravel().tolist()
+    doc["support_x"] = layout.support_x.tolist()
+    return doc
+
+
+def layout_from_json(doc: dict):
+    from ..observe import LineLayout
+    index = {name: np.asarray(doc[name], dtype=int) for name in _LAYOUT_INDEX}
+    return LineLayout(nodes0=np.asarray(doc["nodes0"], dtype=float).reshape(-1, 3),
+                      support_x=np.asarray(doc["support_x"], dtype=float), **index)

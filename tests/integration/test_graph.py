@@ -1,0 +1,229 @@
+"""The ROS 2 node graph: the same numbers as in-process, lockstep without lost messages,
+clean stops when a node dies or Ctrl-C comes, and runs that do not see each other.
+
+Each graph run is ``railcat run ... --graph`` in a subprocess, on a domain it claims itself
+(the launcher's lock files keep parallel runs apart) with localhost-only discovery.
+"""
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import psutil
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+SHORT_LINE = str(REPO / "tests" / "data" / "short-line.yaml")
+RAILCAT = str(Path(sys.executable).with_name("railcat"))
+# one span of seed-300 (with the vehicle and track), evaluated there: ~1150 steps
+SEED_SHORT = ["seed-300", "--set", "simulation.end_position=48.0",
+              "--set", "evaluation.first_span=1", "--set", "evaluation.last_span=1"]
+TIMEOUT_S = 2.0  # --partner-timeout of the failure tests
+
+
+def _railcat(args, **kw):
+    return subprocess.run([RAILCAT, "run", *args, "--quiet"], capture_output=True, text=True,
+                          timeout=600, **kw)
+
+
+def _columns(path):
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    return rows[0], rows[1:]
+
+
+@pytest.fixture(scope="module")
+def seed_pair(tmp_path_factory):
+    """seed-300 (one span) in-process and as a graph."""
+    base = tmp_path_factory.mktemp("seed")
+    inproc = _railcat([*SEED_SHORT, "--out", str(base / "inproc")])
+    graph = _railcat([*SEED_SHORT, "--graph", "--out", str(base / "graph")])
+    assert inproc.returncode == 0, inproc.stderr
+    assert graph.returncode == 0, graph.stderr
+    return base / "inproc", base / "graph", graph
+
+
+def test_graph_gives_the_in_process_time_series(seed_pair):
+    """Every column of timeseries.csv (10 significant digits, so agreement to better than
+    1e-9 relative) and every statistic are the same."""
+    inproc, graph, _ = seed_pair
+    head_a, rows_a = _columns(inproc / "timeseries.csv")
+    head_b, rows_b = _columns(graph / "timeseries.csv")
+    assert head_a == head_b and "wheel_rail_force_1_N" in head_a
+    assert len(rows_a) == len(rows_b) > 1000
+    assert rows_a == rows_b
+    a = json.loads((inproc / "stats.json").read_text())
+    b = json.loads((graph / "stats.json").read_text())
+    for key in a:
+        if key not in ("run",):
+            assert a[key] == b[key], key
+    assert a["std_N"] is not None
+
+
+def test_every_request_was_answered_in_order(seed_pair):
+    """The partners count the requests they saw (refusing any gap or reordering, see
+    test_partner_refuses_a_gap); at the stop they must have seen exactly what was sent."""
+    _, graph, _ = seed_pair
+    info = json.loads((graph / "graph.json").read_text())
+    steps = json.loads((graph / "stats.json").read_text())["run"]["steps"]
+    assert info["steps"] == steps
+    assert info["requests_seen_by_partner"] == info["requests_sent"]
+    # one head response + per step one commit; the catenary one trial + one commit per step
+    assert info["requests_sent"]["vehicle_track"] == steps + 2
+    assert info["requests_sent"]["catenary"] >= 2 * steps + 1
+    assert 2.0 <= info["exchanges_per_step"] < 2.1
+
+
+def test_partner_refuses_a_gap(tmp_path):
+    """A catenary node that receives request 1 then 3 answers with a sequence error."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from std_msgs.msg import Float64MultiArray, String
+
+    from contact_coupler.graph.protocol import (COMMIT, ERROR, READY_QOS, STEP_QOS, message,
+                                                topic, unpack)
+    env = dict(os.environ, ROS_DOMAIN_ID=str(150 + os.getpid() % 50),
+               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    node_proc = subprocess.Popen(
+        [sys.executable, "-m", "catenary_sim.catenary_node", "--ros-args",
+         "-p", f"scenario:={SHORT_LINE}", "-p", "timeout_s:=10.0"],
+        env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    os.environ["ROS_DOMAIN_ID"], old = env["ROS_DOMAIN_ID"], os.environ.get("ROS_DOMAIN_ID")
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        node = rclpy.create_node("probe", context=context)
+        ex = SingleThreadedExecutor(context=context)
+        ex.add_node(node)
+        replies, ready = [], []
+        node.create_subscription(Float64MultiArray, topic("catenary", "reply"),
+                                 replies.append, STEP_QOS)
+        node.create_subscription(String, topic("catenary", "ready"), ready.append, READY_QOS)
+        pub = node.create_publisher(Float64MultiArray, topic("catenary", "request"), STEP_QOS)
+        t0 = time.monotonic()
+        while not (ready and pub.get_subscription_count()) and time.monotonic() - t0 < 60:
+            ex.spin_once(timeout_sec=0.1)
+        assert ready, "the catenary node never became ready"
+        pub.publish(message(1, 1, COMMIT, (0.0,)))  # commit without a trial: an error reply
+        pub.publish(message(3, 1, COMMIT, (0.0,)))
+        while len(replies) < 2 and time.monotonic() - t0 < 60:
+            ex.spin_once(timeout_sec=0.1)
+        seq, _, kind, _, error = unpack(replies[1])
+        assert (seq, kind) == (3, ERROR)
+        assert "SequenceError" in error and "message 3 arrived after 1" in error
+        node_proc.wait(timeout=10)
+        assert node_proc.returncode == 1
+        assert "expected 2" in node_proc.stderr.read()
+    finally:
+        if node_proc.poll() is None:
+            node_proc.kill()
+        node_proc.communicate()
+        rclpy.try_shutdown(context=context)
+        if old is None:
+            os.environ.pop("ROS_DOMAIN_ID")
+        else:
+            os.environ["ROS_DOMAIN_ID"] = old
+
+
+def _start_graph(out, extra=()):
+    proc = subprocess.Popen([RAILCAT, "run", *SEED_SHORT, "--graph", "--quiet", "--out",
+                             str(out), "--partner-timeout", str(TIMEOUT_S), *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    launcher = psutil.Process(proc.pid)
+    # the header is printed once the partners are ready; then the steps begin
+    line = ""
+    while "output" not in line:
+        line = proc.stdout.readline()
+        assert line or proc.poll() is None, proc.stderr.read()
+    children = {}
+    for c in launcher.children():
+        cmd = " ".join(c.cmdline())
+        for role, module in (("catenary", "catenary_node"), ("vehicle_track",
+                                                               "vehicle_track_node"),
+                             ("coupler", "graph.coupler")):
+            if module in cmd:
+                children[role] = c
+    assert set(children) == {"catenary", "vehicle_track", "coupler"}
+    time.sleep(1.5)  # well inside the ~1150 steps
+    return proc, children
+
+
+def _assert_all_gone(children, within):
+    gone, alive = psutil.wait_procs(list(children.values()), timeout=within)
+    assert not alive, f"orphans: {alive}"
+
+
+@pytest.mark.parametrize("victim", ["catenary", "vehicle_track"])
+def test_a_killed_partner_stops_the_run_naming_it(tmp_path, victim):
+    proc, children = _start_graph(tmp_path)
+    children[victim].send_signal(signal.SIGKILL)
+    killed_at = time.monotonic()
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 1, err
+    assert time.monotonic() - killed_at < TIMEOUT_S + 8.0
+    assert f"the {victim} node went silent" in err
+    _assert_all_gone(children, within=1.0)
+    doc = json.loads((tmp_path / "stats.json").read_text())
+    assert doc["failure"].startswith(f"partner lost: the {victim} node went silent")
+    assert doc["run"]["steps"] > 0
+    header, rows = _columns(tmp_path / "timeseries.csv")
+    assert len(rows) == doc["run"]["steps"] + 1
+
+
+def test_a_killed_coupler_stops_the_partners(tmp_path):
+    proc, children = _start_graph(tmp_path)
+    children["coupler"].send_signal(signal.SIGKILL)
+    killed_at = time.monotonic()
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 1
+    assert "the coupler node died (SIGKILL)" in err
+    # the partners notice within their own timeout (the launcher would stop them anyway)
+    assert "the coupler went silent" in err
+    assert time.monotonic() - killed_at < TIMEOUT_S + 8.0
+    _assert_all_gone(children, within=1.0)
+
+
+def test_sigint_shuts_the_graph_down_cleanly(tmp_path):
+    proc, children = _start_graph(tmp_path)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    _assert_all_gone(children, within=1.0)
+    for role in ("catenary", "vehicle_track"):
+        assert children[role].is_running() is False
+    doc = json.loads((tmp_path / "stats.json").read_text())
+    assert doc["failure"].startswith("interrupted")
+    info = json.loads((tmp_path / "graph.json").read_text())
+    assert info["requests_seen_by_partner"] == info["requests_sent"]  # a clean goodbye
+
+
+def test_parallel_graph_runs_do_not_see_each_other(tmp_path):
+    """Two graphs at once, at different speeds; each matches its own in-process run."""
+    runs = {}
+    for speed in (230, 250):
+        args = [SHORT_LINE, "--set", f"simulation.speed_kmh={speed}"]
+        runs[speed] = (args, subprocess.Popen(
+            [RAILCAT, "run", *args, "--graph", "--quiet", "--out", str(tmp_path / f"g{speed}")],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
+    for speed, (args, proc) in runs.items():
+        _, err = proc.communicate(timeout=300)
+        assert proc.returncode == 0, err
+        ref = _railcat([*args, "--out", str(tmp_path / f"i{speed}")])
+        assert ref.returncode == 0, ref.stderr
+        assert (_columns(tmp_path / f"g{speed}" / "timeseries.csv")
+                == _columns(tmp_path / f"i{speed}" / "timeseries.csv"))
+    assert (_columns(tmp_path / "g230" / "timeseries.csv")
+            != _columns(tmp_path / "g250" / "timeseries.csv"))
+
+
+def test_a_bad_scenario_is_refused_before_any_node_starts(tmp_path):
+    r = _railcat([SHORT_LINE, "--graph", "--set", "simulation.speed_kmh=-3",
+                  "--out", str(tmp_path)])
+    assert r.returncode == 2
+    assert "speed_kmh" in r.stderr and "Traceback" not in r.stderr
