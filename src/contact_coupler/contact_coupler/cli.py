@@ -4,6 +4,8 @@
     railcat run SCENARIO [--out DIR] [--set KEY=VALUE ...] [--quiet]
     railcat validate [--quick]          (contact_coupler.reports.validation)
     railcat bench [--quick]             (contact_coupler.reports.bench)
+    railcat sweep FILE [--workers N] [--backend local|dask] [--scheduler ADDR] [--out DIR]
+    railcat study NAME|all [--workers N] [--backend ...] [--out DIR]   (contact_coupler.studies)
 
 ``run`` simulates SCENARIO (a built-in name or the path of a YAML file; ``--set`` overrides a
 dotted key with a value read by ``yaml.safe_load``) and writes to DIR (default
@@ -133,6 +135,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="with --graph: a node silent this long is taken as lost and the run "
                         "stops (default 5)")
     p.set_defaults(handler=_cmd_run)
+
+    from .sweep import add_commands  # railcat sweep / study (contact_coupler.sweep, .studies)
+    add_commands(commands)
 
     for name, module, what in (("validate", "validation", "run the EN 50318 validation cases"),
                                ("bench", "bench", "time the simulator")):

@@ -1,0 +1,514 @@
+"""Parameter sweeps: one base scenario, parameter axes, one in-process run per point.
+
+A sweep file is one YAML mapping::
+
+    name: str                     # short identifier (the output folder's default name)
+    description: str              # optional, one line
+    base: seed-300-harmonic       # a built-in scenario name or a YAML path (relative paths
+                                  #   are read relative to the sweep file)
+    set: {dotted.key: value}      # optional: overrides applied to every point
+    grid: {dotted.key: [v, ...]}  # optional: the product of these axes
+    zip: {dotted.key: [v, ...]}   # optional: equal-length lists taken together, row by row
+
+The points are the product of the ``grid`` axes (in the order written, the last varying
+fastest) with the rows of ``zip`` (the zipped rows vary fastest); at least one axis is needed.
+Keys are the scenario's dotted keys (see ``scenario.py``), plus two forms handled here:
+
+- ``scenario``: the axis picks the base scenario itself (e.g. ballasted against slab track,
+  whose files differ in more than one key);
+- ``pantograph.dampings[2]``: one element of a list-valued key; the rest of the list comes
+  from ``set`` or else from the point's base scenario file.
+
+Every point's scenario is built (``load_scenario``) before any run starts, so a bad axis
+(unknown key, wrong type, out of range, empty list) stops the sweep with one line naming the
+sweep file, the key, the value and what would be valid (:class:`SweepError`).
+
+Each point runs ``simulation.run`` in a worker and writes, in ``DIR/points/NNN/``,
+``stats.json``, ``timeseries.csv``, ``contact_force.png`` and ``scenario.yaml`` (the
+``railcat run`` outputs, written by the same code) plus ``point.json`` (its parameters, status
+and wall time). ``DIR/results.csv`` gathers one row per point, sorted by point id. A point
+whose ``point.json`` and ``stats.json`` already hold the same parameters is not run again
+(resume). A point that diverges or raises is reported in the table and the summary line; the
+other points still run.
+
+Backends: ``local``, a process pool (spawn context: a fresh interpreter, so the BLAS thread
+limit below holds before numpy loads); ``dask``, a ``dask.distributed`` client on a
+``LocalCluster`` of single-threaded worker processes, or on the scheduler at ``--scheduler``
+(the workers must then see ``DIR`` on a shared filesystem and have railcat installed). Each run
+is single-threaded and deterministic, so the table is the same whatever the backend and the
+number of workers (only ``wall_s`` differs).
+"""
+
+from __future__ import annotations
+
+import os
+
+# One BLAS thread per worker: a sweep's parallelism is its runs (set before numpy is imported;
+# spawned pool workers and Dask's nanny-started workers inherit or set the same).
+_BLAS_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+for _var in _BLAS_VARS:
+    os.environ.setdefault(_var, "1")
+
+import csv
+import itertools
+import json
+import re
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from .scenario import ScenarioError, load_scenario
+
+POINTS_DIR, POINT_FILE, RESULTS_FILE = "points", "point.json", "results.csv"
+SCENARIO_AXIS = "scenario"
+# run information kept in the table: deterministic (wall_s is the one exception, and is
+# left out of every comparison)
+RUN_COLUMNS = ("sim_s", "steps", "iterations_mean")
+_SWEEP_KEYS = ("name", "description", "base", "set", "grid", "zip")
+_ELEMENT = re.compile(r"^(?P<key>[A-Za-z_][\w.]*)\[(?P<index>\d+)\]$")
+_BAR_WIDTH = 30
+
+
+class SweepError(ScenarioError):
+    """A sweep (or study) file is invalid; the message names the file, key and value (a
+    ScenarioError, so the command line reports it as a usage error, exit status 2)."""
+
+
+@dataclass(frozen=True)
+class Point:
+    id: int
+    params: dict  # axis key -> value, as written in the sweep file
+    base: str  # the base scenario (name or path) of this point
+    overrides: dict  # dotted scenario key -> value, list elements resolved
+
+    @property
+    def folder(self) -> str:
+        return f"{self.id:03d}"
+
+
+@dataclass(frozen=True)
+class Sweep:
+    name: str
+    description: str
+    source: str  # the file it came from (for messages)
+    axes: tuple[str, ...]  # the parameter columns, in order
+    points: tuple[Point, ...]
+
+
+# --- reading -----------------------------------------------------------------------------
+
+def load_sweep(path: str | Path, spec: dict | None = None) -> Sweep:
+    """Read a sweep file (or check ``spec``, a mapping from a study file that came from
+    ``path``) and build every point's scenario; raise :class:`SweepError` on any mistake."""
+    path = Path(path)
+    where = str(path)
+    spec = check_mapping(where, read_yaml(path) if spec is None else spec, _SWEEP_KEYS)
+    for key in ("name", "base"):
+        if not isinstance(spec.get(key), str) or not spec[key]:
+            raise SweepError(f"{where}: {key}: {spec.get(key)!r}: must be a non-empty string")
+    description = spec.get("description", "")
+    if not isinstance(description, str):
+        raise SweepError(f"{where}: description: {description!r}: must be a string")
+    fixed, grid, zipped = (_mapping(where, spec, k) for k in ("set", "grid", "zip"))
+    if not grid and not zipped:
+        raise SweepError(f"{where}: grid: {spec.get('grid')!r}: a sweep needs at least one "
+                         "axis: give grid and/or zip as {dotted.key: [value, ...]}")
+    for section, axes in (("grid", grid), ("zip", zipped)):
+        for key, values in axes.items():
+            if not isinstance(values, list) or not values:
+                raise SweepError(f"{where}: {section}.{key}: {values!r}: must be a non-empty "
+                                 "list of values")
+        if section == "grid":
+            continue
+        lengths = {k: len(v) for k, v in axes.items()}
+        if len(set(lengths.values())) > 1:
+            raise SweepError(f"{where}: zip: {lengths}: the zipped lists must have equal "
+                             "lengths")
+    twice = set(grid) & set(zipped) | (set(fixed) & (set(grid) | set(zipped)))
+    if twice:
+        key = sorted(twice)[0]
+        raise SweepError(f"{where}: {key}: appears in more than one of set, grid, zip: give "
+                         "each key once")
+    if SCENARIO_AXIS in fixed:
+        raise SweepError(f"{where}: set.{SCENARIO_AXIS}: {fixed[SCENARIO_AXIS]!r}: give the "
+                         "base scenario as base, or sweep it as a grid or zip axis")
+
+    rows = list(zip(*zipped.values())) if zipped else [()]
+    combos = itertools.product(*grid.values(), rows) if grid else ((r,) for r in rows)
+    axes = tuple(grid) + tuple(zipped)
+    points = []
+    for i, combo in enumerate(combos):
+        params = dict(zip(grid, combo[:-1])) if grid else {}
+        params.update(zip(zipped, combo[-1]))
+        points.append(_build_point(where, path, i, spec["base"], fixed, params, grid))
+    return Sweep(spec["name"], description, where, axes, tuple(points))
+
+
+def read_yaml(path: Path) -> object:
+    """The YAML document in ``path``, read safely; a SweepError naming the file if not."""
+    try:
+        return yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as e:
+        raise SweepError(f"{path}: cannot read the file: {e}") from None
+    except yaml.YAMLError as e:
+        raise SweepError(f"{path}: invalid YAML: {e}") from None
+
+
+def check_mapping(where: str, spec: object, valid: tuple[str, ...],
+                  required: tuple[str, ...] = ()) -> dict:
+    """``spec`` if it is a mapping with only ``valid`` keys and all ``required`` ones."""
+    if not isinstance(spec, dict):
+        raise SweepError(f"{where}: (top level): {spec!r}: must be a mapping with keys "
+                         f"{', '.join(valid)}")
+    for key in required:
+        if key not in spec:
+            raise SweepError(f"{where}: {key}: <missing>: required (keys: {', '.join(valid)})")
+    for key in spec:
+        if key not in valid:
+            raise SweepError(f"{where}: {key}: {spec[key]!r}: unknown key; valid keys: "
+                             f"{', '.join(valid)}")
+    return spec
+
+
+def _mapping(where: str, spec: dict, key: str) -> dict:
+    value = spec.get(key, {})
+    if value is None:
+        value = {}
+    if not isinstance(value, dict):
+        raise SweepError(f"{where}: {key}: {value!r}: must be a mapping "
+                         "{dotted.key: value}")
+    return {str(k): v for k, v in value.items()}
+
+
+def _base_path(sweep_path: Path, base: str) -> str:
+    # a path in a sweep file is relative to that file; a bare name is a built-in scenario
+    if "/" in base or base.endswith((".yaml", ".yml")):
+        p = Path(base)
+        return str(p if p.is_absolute() else sweep_path.parent / p)
+    return base
+
+
+def _build_point(where: str, sweep_path: Path, i: int, base: str, fixed: dict, params: dict,
+                 grid: dict) -> Point:
+    def section(key: str) -> str:
+        return "grid" if key in grid else "zip"
+
+    base = params.get(SCENARIO_AXIS, base)
+    if not isinstance(base, str) or not base:
+        raise SweepError(f"{where}: {section(SCENARIO_AXIS)}.{SCENARIO_AXIS}: {base!r}: must "
+                         "be a built-in scenario name or the path of a YAML file")
+    base = _base_path(sweep_path, base)
+    try:
+        raw = yaml.safe_load(load_scenario(base).text)
+    except ScenarioError as e:
+        key = (f"{section(SCENARIO_AXIS)}.{SCENARIO_AXIS}" if SCENARIO_AXIS in params
+               else "base")
+        raise SweepError(f"{where}: {key}: {base!r}: {e}") from None
+    overrides: dict = {}
+    given = [("set", k, v) for k, v in fixed.items()]
+    given += [(section(k), k, v) for k, v in params.items() if k != SCENARIO_AXIS]
+    for sec, key, value in given:
+        m = _ELEMENT.match(key)
+        if m is None:
+            overrides[key] = value
+            continue
+        list_key, index = m["key"], int(m["index"])
+        current = overrides.get(list_key, fixed.get(list_key, _lookup(raw, list_key)))
+        if not isinstance(current, list):
+            raise SweepError(f"{where}: {sec}.{key}: {value!r}: {list_key} is not a list in "
+                             f"the base scenario {base!r} (it holds {current!r}); an element "
+                             "index needs a list-valued key such as pantograph.dampings")
+        if index >= len(current):
+            raise SweepError(f"{where}: {sec}.{key}: {value!r}: index {index} is out of "
+                             f"range: {list_key} has {len(current)} elements (indices 0.."
+                             f"{len(current) - 1})")
+        overrides[list_key] = [*current[:index], value, *current[index + 1:]]
+    try:
+        load_scenario(base, overrides)
+    except ScenarioError as e:
+        shown = ", ".join(f"{k} = {v!r}" for k, v in params.items())
+        raise SweepError(f"{where}: point {i} ({shown}): {e}") from None
+    return Point(i, dict(params), base, overrides)
+
+
+def _lookup(data: object, dotted: str) -> object:
+    for part in dotted.split("."):
+        if not isinstance(data, dict) or part not in data:
+            return None
+        data = data[part]
+    return data
+
+
+# --- running one point (in a worker) -----------------------------------------------------
+
+def _override_items(overrides: dict) -> list[str]:
+    # the `--set KEY=VALUE` form, for the scenario.yaml record of each point
+    return [f"{k}={yaml.safe_dump(v, default_flow_style=True).strip().removesuffix('...')}"
+            .strip() for k, v in overrides.items()]
+
+
+def run_point(point: Point, folder: str) -> dict:
+    """Run one point and write its outputs to ``folder``; return its ``point.json`` record.
+
+    Never raises for a failed run: a divergence is ``status: failed``, an exception
+    ``status: error``, each with its message."""
+    from .cli import _write_outputs
+    from .simulation import run
+
+    out = Path(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    wall0 = time.perf_counter()
+    record = dict(id=point.id, params=point.params, base=point.base,
+                  overrides=point.overrides)
+    try:
+        result = run(load_scenario(point.base, point.overrides))
+        _write_outputs(out, result, _override_items(point.overrides))
+        record.update(status="ok" if result.failure is None else "failed",
+                      message=result.failure or "")
+    except Exception as e:  # noqa: BLE001 -- one point's error must not stop the sweep
+        record.update(status="error", message=f"{type(e).__name__}: {e}")
+        (out / "stats.json").unlink(missing_ok=True)
+    record["wall_s"] = time.perf_counter() - wall0
+    # the worker's BLAS thread limits, to show that each run had one thread
+    record["blas_threads"] = {v: os.environ.get(v) for v in _BLAS_VARS}
+    (out / POINT_FILE).write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
+    return record
+
+
+def _run_task(task: tuple[Point, str]) -> dict:
+    return run_point(*task)
+
+
+# --- the sweep ---------------------------------------------------------------------------
+
+def _done(point: Point, folder: Path) -> bool:
+    """Whether ``folder`` already holds this point's finished run (same parameters)."""
+    try:
+        record = json.loads((folder / POINT_FILE).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    same = (record.get("params") == _jsonable(point.params)
+            and record.get("overrides") == _jsonable(point.overrides)
+            and record.get("base") == point.base)
+    return same and record.get("status") in ("ok", "failed") and (folder / "stats.json").is_file()
+
+
+def _jsonable(value):
+    return json.loads(json.dumps(value))
+
+
+def run_sweep(sweep: Sweep, out: str | Path, *, workers: int = 1, backend: str = "local",
+              scheduler: str | None = None, stream=None) -> list[dict]:
+    """Run every point not already done in ``out``; write ``results.csv``; return its rows."""
+    if backend not in ("local", "dask"):
+        raise SweepError(f"--backend: {backend!r}: must be local or dask")
+    if workers < 1:
+        raise SweepError(f"--workers: {workers!r}: must be an integer >= 1")
+    if scheduler is not None and backend != "dask":
+        raise SweepError(f"--scheduler: {scheduler!r}: needs --backend dask")
+    stream = sys.stderr if stream is None else stream
+    out = Path(out)
+    (out / POINTS_DIR).mkdir(parents=True, exist_ok=True)
+    todo = [p for p in sweep.points if not _done(p, out / POINTS_DIR / p.folder)]
+    tasks = [(p, str(out / POINTS_DIR / p.folder)) for p in todo]
+    bar = _Bar(stream, len(sweep.points), len(sweep.points) - len(todo))
+    wall0 = time.perf_counter()
+    if tasks:
+        runner = _run_dask if backend == "dask" else _run_local
+        runner(tasks, workers, scheduler, bar)
+    rows = collect(sweep, out)
+    write_table(rows, sweep.axes, out / RESULTS_FILE)
+    bar.finish(rows, len(sweep.points) - len(todo), time.perf_counter() - wall0,
+               out / RESULTS_FILE)
+    return rows
+
+
+def _run_local(tasks, workers, scheduler, bar) -> None:
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    # spawn: a fresh interpreter per worker, so the BLAS limit is in place before numpy loads
+    # and no state of the parent (open files, threads) is copied into the workers
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=context) as pool:
+        futures = [pool.submit(_run_task, t) for t in tasks]
+        try:
+            for future in as_completed(futures):
+                bar.step(future.result())
+        except BaseException:
+            for f in futures:
+                f.cancel()
+            raise
+
+
+def _run_dask(tasks, workers, scheduler, bar) -> None:
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    if scheduler is None:
+        # single-threaded worker processes: one run each at a time, one BLAS thread each
+        # (Dask's nanny sets OMP/MKL/OPENBLAS_NUM_THREADS=1 in the workers it starts)
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+        client = Client(cluster)
+    else:
+        cluster, client = None, Client(scheduler)
+    try:
+        futures = client.map(_run_task, tasks, pure=False)
+        for future in as_completed(futures):
+            bar.step(future.result())
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def collect(sweep: Sweep, out: str | Path) -> list[dict]:
+    """The table rows of ``sweep`` from the point folders in ``out``, by point id."""
+    from .core.stats import STAT_KEYS
+
+    rows = []
+    for p in sweep.points:
+        folder = Path(out) / POINTS_DIR / p.folder
+        row = {"point": p.id, **{k: p.params[k] for k in sweep.axes}}
+        try:
+            record = json.loads((folder / POINT_FILE).read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            record = {"status": "missing", "message": "not run", "wall_s": None}
+        try:
+            stats = json.loads((folder / "stats.json").read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            stats = {}
+        row["status"] = record.get("status")
+        row.update({k: stats.get(k) for k in STAT_KEYS})
+        row.update({k: (stats.get("run") or {}).get(k) for k in RUN_COLUMNS})
+        row["wall_s"] = record.get("wall_s")
+        row["message"] = record.get("message", "")
+        rows.append(row)
+    return rows
+
+
+def write_table(rows: list[dict], axes, path: str | Path) -> None:
+    """Write ``rows`` as CSV (numbers as Python's shortest round-trip text, empty for null)."""
+    if not rows:
+        return
+    with open(path, "w", newline="", encoding="utf-8") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: "" if v is None else v for k, v in row.items()})
+
+
+def read_table(path: str | Path) -> list[dict]:
+    """Rows of a ``results.csv``: numbers as floats (int where whole), empty as None."""
+    rows = []
+    with open(path, newline="", encoding="utf-8") as f:
+        for raw in csv.DictReader(f):
+            rows.append({k: _cell(v) for k, v in raw.items()})
+    return rows
+
+
+def _cell(text: str):
+    if text == "":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        return text
+    return int(value) if value.is_integer() and "." not in text and "e" not in text else value
+
+
+def comparable(rows: list[dict]) -> list[dict]:
+    """The rows without their wall time, which is the one column that may differ between
+    backends and worker counts."""
+    return [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
+
+
+class _Bar:
+    """Progress over runs on ``stream`` (a ``\\r`` bar only on a terminal) and a summary."""
+
+    def __init__(self, stream, total: int, skipped: int) -> None:
+        self.stream, self.total, self.done = stream, total, skipped
+        self.live = hasattr(stream, "isatty") and stream.isatty()
+        self.failed = 0
+        self.wall0 = time.perf_counter()
+        self.shown = 0
+        self._draw("")
+
+    def step(self, record: dict) -> None:
+        self.done += 1
+        if record["status"] != "ok":
+            self.failed += 1
+        self._draw(f"point {record['id']} {record['status']} ({record['wall_s']:.0f} s)")
+
+    def _draw(self, last: str) -> None:
+        if not self.live:
+            return
+        fraction = self.done / self.total if self.total else 1.0
+        filled = round(_BAR_WIDTH * fraction)
+        line = (f"[{'#' * filled}{'.' * (_BAR_WIDTH - filled)}] {self.done}/{self.total} runs"
+                f"{f', {self.failed} failed' if self.failed else ''}  {last}")
+        self.stream.write("\r" + line.ljust(self.shown))
+        self.stream.flush()
+        self.shown = len(line)
+
+    def finish(self, rows: list[dict], skipped: int, wall: float, table: Path) -> None:
+        if self.live:
+            self.stream.write("\r" + " " * self.shown + "\r")
+        bad = [r for r in rows if r["status"] != "ok"]
+        text = (f"sweep: {len(rows)} points, {len(rows) - skipped} run, {skipped} already "
+                f"done, {len(bad)} not ok, in {wall:.1f} s; table {table}\n")
+        for r in bad:
+            text += f"sweep: point {r['point']}: {r['status']}: {r['message']}\n"
+        self.stream.write(text)
+        self.stream.flush()
+
+
+def add_commands(commands) -> None:
+    """Add ``railcat sweep`` and ``railcat study`` to the CLI's sub-command parsers."""
+    for name, helptext, what, arg, arghelp in (
+            ("sweep", "run a parameter sweep (contact_coupler.sweep)",
+             "Run every point of a sweep file and gather their statistics in one table.",
+             "file", "a sweep file (see contact_coupler.sweep)"),
+            ("study", "run one of the seed's parameter studies (contact_coupler.studies)",
+             "Run a study (or all, then write STUDIES.md); write its figures and summary.md.",
+             "name", "a study name, or all")):
+        p = commands.add_parser(name, help=helptext, description=what)
+        p.add_argument(arg, metavar="STUDY.yaml" if arg == "file" else "NAME", help=arghelp)
+        add_arguments(p)
+        p.set_defaults(handler=_command(name))
+        if name == "study":
+            p.add_argument("--no-report", dest="report", action="store_false",
+                           help="with all: do not rewrite STUDIES.md and docs/studies/")
+
+
+def _command(name: str):
+    def handler(args, extra) -> int:
+        if name == "sweep":
+            return cli(args)
+        from .studies import cli as study_cli
+        return study_cli(args)
+    return handler
+
+
+def cli(args) -> int:
+    """``railcat sweep``: the handler behind the command that cli.py adds."""
+    sweep = load_sweep(args.file)
+    out = args.out if args.out is not None else Path("recordings") / "sweeps" / sweep.name
+    rows = run_sweep(sweep, out, workers=args.workers, backend=args.backend,
+                     scheduler=args.scheduler)
+    return 0 if all(r["status"] == "ok" for r in rows) else 1
+
+
+def add_arguments(parser) -> None:
+    """The options shared by ``railcat sweep`` and ``railcat study``."""
+    parser.add_argument("--workers", type=int, default=1, metavar="N",
+                        help="runs at a time (default 1)")
+    parser.add_argument("--backend", choices=("local", "dask"), default="local",
+                        help="local: a process pool; dask: dask.distributed (default local)")
+    parser.add_argument("--scheduler", metavar="ADDR",
+                        help="with --backend dask: a running scheduler's address (default: a "
+                             "LocalCluster of --workers processes)")
+    parser.add_argument("--out", type=Path, metavar="DIR", help="output directory")
