@@ -8,13 +8,25 @@ PACKAGES := catenary_sim vehicle_track_sim contact_coupler
 PACKAGE_META := $(foreach p,$(PACKAGES),src/$(p)/setup.py src/$(p)/setup.cfg src/$(p)/package.xml)
 # The stamp lives inside .venv so that deleting .venv also forgets the install.
 STAMP := $(VENV)/.railcat-installed
+# Debian packages the tests need: the Vulkan software renderer for headless Rerun screenshots.
+SYSTEM_PACKAGES := mesa-vulkan-drivers
+SYSTEM_STAMP := $(VENV)/.railcat-system-deps
 
 SCENARIO ?= en50318-2002-300
 OUT ?= recordings/default
 
-.PHONY: venv run test validate bench clean
+.PHONY: venv system-deps run test validate bench clean
 
-venv: $(STAMP)
+venv: system-deps $(STAMP)
+
+# Installs the Debian packages only when dpkg says one is missing (needs root, as on CI).
+system-deps: $(SYSTEM_STAMP)
+
+$(SYSTEM_STAMP):
+	@if command -v dpkg >/dev/null && ! dpkg -s $(SYSTEM_PACKAGES) >/dev/null 2>&1; then \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive \
+	    apt-get install -y -qq --no-install-recommends $(SYSTEM_PACKAGES); fi
+	@mkdir -p $(VENV) && touch $@
 
 $(STAMP): requirements.txt $(PACKAGE_META)
 	test -x $(PY) || $(PYTHON3) -m venv $(VENV)

@@ -4,8 +4,6 @@
     railcat run SCENARIO [--out DIR] [--set KEY=VALUE ...] [--quiet]
     railcat validate [--quick]          (contact_coupler.reports.validation)
     railcat bench [--quick]             (contact_coupler.reports.bench)
-    railcat sweep FILE [--workers N] [--backend local|dask] [--scheduler ADDR] [--out DIR]
-    railcat study NAME|all [--workers N] [--backend ...] [--out DIR]   (contact_coupler.studies)
 
 ``run`` simulates SCENARIO (a built-in name or the path of a YAML file; ``--set`` overrides a
 dotted key with a value read by ``yaml.safe_load``) and writes to DIR (default
@@ -48,6 +46,8 @@ import numpy as np
 import yaml
 
 from .scenario import ScenarioError, list_scenarios, load_scenario
+from .live import add_run_arguments, observers_from_args, written_paths
+from .replay import add_replay_arguments
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 TIMESERIES_COLUMNS = ("t_s", "x_m", "contact_force_N", "contact_force_filtered_N",
@@ -134,10 +134,14 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--partner-timeout", metavar="SECONDS", type=float, default=5.0,
                    help="with --graph: a node silent this long is taken as lost and the run "
                         "stops (default 5)")
+    add_run_arguments(p)
     p.set_defaults(handler=_cmd_run)
 
-    from .sweep import add_commands  # railcat sweep / study (contact_coupler.sweep, .studies)
-    add_commands(commands)
+    p = commands.add_parser(
+        "replay", help="republish a recording on ROS 2 topics and/or stream it to Rerun",
+        description="Republish an MCAP recording on its ROS 2 topics with its timing, and/or "
+                    "stream it to Rerun.")
+    add_replay_arguments(p)
 
     for name, module, what in (("validate", "validation", "run the EN 50318 validation cases"),
                                ("bench", "bench", "time the simulator")):
@@ -218,7 +222,8 @@ def _cmd_run(args: argparse.Namespace, extra: list[str]) -> int:
     if args.graph:
         from .graph.launcher import run_graph
         return run_graph(args, s, out)
-    return run_and_report(s, out, args.overrides, quiet=args.quiet)
+    return run_and_report(s, out, args.overrides, quiet=args.quiet,
+                          observers=observers_from_args(args, out, s))
 
 
 def run_and_report(s, out: Path, overrides: list[str], quiet: bool = False, link=None,
@@ -254,7 +259,8 @@ def run_and_report(s, out: Path, overrides: list[str], quiet: bool = False, link
         _error(f"cannot write the outputs to {out}: {e}")
         return EXIT_FAILED
     _print_statistics(result)
-    print("wrote " + ", ".join(str(p) for p in written), flush=True)
+    print("wrote " + ", ".join(str(p) for p in [*written, *written_paths(observers)]),
+          flush=True)
     for warning in result.warnings:
         print(f"railcat: WARNING: {warning}", file=sys.stderr)
     if result.failure is None:

@@ -1,0 +1,283 @@
+"""The live 3D view of a run in Rerun (spawn a viewer, serve, connect to one, or save an .rrd).
+
+Entity paths mirror the system (frame: x along the track [m], y lateral, z up):
+
+- static, logged once: ``line/supports`` (masts, cantilevers and steady arms at each support),
+  ``track/rails`` (the two rails), ``line/static/contact_wire`` (the contact wire at t = 0, dim);
+- on the ``sim_time`` timeline (a duration, simulation time) at the geometry rate (default
+  50 Hz): ``line/messenger``, ``line/contact_wire``, ``line/droppers`` (line strips of the
+  deformed line) and ``pantograph/head`` (the pan head's bow at the contact point);
+- scalars of every step, sent in columns (``send_columns``) every ``SCALAR_CHUNK`` steps and at
+  the end, so the per-step cost is a few array stores: ``plots/contact_force`` [N],
+  ``plots/uplift/contact_point`` (contact-wire uplift at the contact point over its height at
+  t = 0) [mm], ``plots/uplift/pan_head`` [mm]; with a vehicle ``plots/vehicle/car_body_z``
+  [mm] and ``plots/wheel_rail_forces/wheel_1..4`` [kN];
+- ``statistics`` (static text) at the end.
+
+The vertical deformation of the drawn line and pan head is exaggerated ``exaggeration`` times
+(default 20x) about the line's state at t = 0, for display only: z_shown = z0 + E (z - z0). The
+plots and the MCAP recording hold true values.
+
+The blueprint shows the 3D view over the contact-force and uplift plots, with the time panel
+"following" the newest data.
+"""
+
+from __future__ import annotations
+
+import atexit
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .recording import ObserverError
+
+MODES = ("spawn", "serve", "connect", "save")
+DEFAULT_ADDRESS = "127.0.0.1:9876"
+DEFAULT_EXAGGERATION = 20.0
+SCALAR_CHUNK = 2000
+TIMELINE = "sim_time"
+RAIL_HALF_GAUGE_M = 0.7175
+MAST_Y_M = -3.0
+BOW_HALF_WIDTH_M = 0.8
+COLORS = {"messenger": (40, 170, 255), "contact_wire": (255, 90, 40),
+          "droppers": (220, 220, 60), "supports": (150, 150, 150), "rails": (120, 120, 130),
+          "pantograph": (60, 220, 90), "static": (90, 60, 50)}
+
+
+class ViewerError(ObserverError):
+    """The viewer cannot be reached or written as asked."""
+
+
+def grpc_url(address: str | None) -> str:
+    """``HOST:PORT``, ``PORT`` or a ``rerun+http://.../proxy`` URL -> the proxy URL."""
+    address = address or DEFAULT_ADDRESS
+    if "://" in address:
+        return address
+    host, _, port = address.rpartition(":")
+    if not port.isdigit():
+        raise ViewerError(f"--rerun-address {address!r}: expected HOST:PORT, PORT or a "
+                          "rerun+http://HOST:PORT/proxy URL")
+    return f"rerun+http://{host or '127.0.0.1'}:{port}/proxy"
+
+
+def blueprint(has_vehicle: bool, x_range: tuple[float, float]):
+    import rerun.blueprint as rrb
+
+    x0, x1 = x_range
+    length = x1 - x0
+    view = rrb.Spatial3DView(
+        name="line", origin="/", contents=["line/**", "pantograph/**", "track/**"],
+        # from beside the start of the line, looking along it: near spans large, far ones small
+        eye_controls=rrb.EyeControls3D(position=(x0 - 0.03 * length - 5.0, -0.1 * length - 8.0,
+                                                 0.02 * length + 9.0),
+                                       look_target=(x0 + 0.3 * length, 0.0, 5.0),
+                                       eye_up=(0.0, 0.0, 1.0)))
+    plots = [rrb.TimeSeriesView(name="contact force [N]", origin="plots/contact_force"),
+             rrb.TimeSeriesView(name="uplift [mm]", origin="plots/uplift")]
+    if has_vehicle:
+        plots.append(rrb.TimeSeriesView(name="wheel-rail forces [kN]",
+                                        origin="plots/wheel_rail_forces"))
+    return rrb.Blueprint(rrb.Vertical(view, rrb.Horizontal(*plots), row_shares=[3, 2]),
+                         rrb.TimePanel(timeline=TIMELINE, play_state="following"),
+                         collapse_panels=True)
+
+
+class RerunView:
+    """A Rerun recording stream of the line: static scene, geometry frames, scalar columns.
+
+    Fed from a run (``RerunViewer``, the observer) or from a recording (``railcat replay``)."""
+
+    def __init__(self, mode: str, *, save_path: Path | None = None, address: str | None = None,
+                 exaggeration: float = DEFAULT_EXAGGERATION, name: str = "railcat") -> None:
+        if mode not in MODES:
+            raise ViewerError(f"--rerun {mode!r}: expected one of {', '.join(MODES)}")
+        if not (exaggeration > 0 and np.isfinite(exaggeration)):
+            raise ViewerError(f"--exaggeration {exaggeration!r}: expected a positive number")
+        if mode == "save" and save_path is None:
+            raise ViewerError("--rerun save needs a file to save to")
+        self.mode, self.save_path, self.address = mode, save_path, address
+        self.e = float(exaggeration)
+        self.name = name
+        self.rec = None
+        self.server = None
+
+    # -- set-up ----------------------------------------------------------------------------
+
+    def open(self, has_vehicle: bool, x_range: tuple[float, float]) -> None:
+        import rerun as rr
+
+        self.rr = rr
+        self.has_vehicle = has_vehicle
+        rec = rr.RecordingStream("railcat", recording_id=f"{self.name}-{time.time_ns()}")
+        bp = blueprint(has_vehicle, x_range)
+        if self.mode == "save":
+            self.save_path.parent.mkdir(parents=True, exist_ok=True)
+            rec.save(self.save_path, default_blueprint=bp)
+        elif self.mode == "spawn":
+            rec.spawn(default_blueprint=bp)
+        elif self.mode == "connect":
+            rec.connect_grpc(grpc_url(self.address), default_blueprint=bp)
+        else:  # serve: a gRPC proxy on this machine only, unless an address says otherwise
+            url = grpc_url(self.address)
+            self.server = _start_server(url)
+            rec.connect_grpc(url, default_blueprint=bp)
+            print(f"rerun: serving on {url} (view it with `rerun --connect {url}`; server "
+                  f"pid {self.server.pid}, stop it with `kill {self.server.pid}`)",
+                  file=sys.stderr, flush=True)
+        self.rec = rec
+        atexit.register(self.close)
+        self._buf = {}
+        self._n = 0
+
+    def static(self, mw0: np.ndarray, cw0: np.ndarray, drops0: np.ndarray,
+               supports: np.ndarray) -> None:
+        """The line at t = 0 (``drops0`` and ``supports``: (n, 2, 3) top/bottom pairs of the
+        droppers and of the messenger/contact-wire support nodes) and the fixed scene."""
+        rr, rec = self.rr, self.rec
+        self.z0 = {"messenger": mw0[:, 2].copy(), "contact_wire": cw0[:, 2].copy(),
+                   "droppers": drops0[:, :, 2].copy()}
+        self.cw_x, self.cw_z = cw0[:, 0].copy(), cw0[:, 2].copy()
+        x0, x1 = float(cw0[0, 0]), float(cw0[-1, 0])
+        rails = [[(x0, y, 0.0), (x1, y, 0.0)] for y in (-RAIL_HALF_GAUGE_M, RAIL_HALF_GAUGE_M)]
+        rec.log("track/rails", rr.LineStrips3D(rails, colors=COLORS["rails"],
+                                               radii=rr.Radius.ui_points(1.5)), static=True)
+        masts = []
+        for (top, bot) in supports:
+            x = top[0]
+            head = (x, MAST_Y_M, top[2] + 0.3)
+            masts += [[(x, MAST_Y_M, 0.0), head], [head, tuple(top)],
+                      [(x, MAST_Y_M, bot[2]), tuple(bot)]]
+        rec.log("line/supports", rr.LineStrips3D(masts, colors=COLORS["supports"],
+                                                 radii=rr.Radius.ui_points(1.5)), static=True)
+        rec.log("line/static/contact_wire", rr.LineStrips3D(
+            [cw0], colors=COLORS["static"], radii=rr.Radius.ui_points(1.0)), static=True)
+
+    # -- data ------------------------------------------------------------------------------
+
+    def frame(self, t: float, mw: np.ndarray, cw: np.ndarray, drops: np.ndarray,
+              head_x: float, head_z: float) -> None:
+        """One geometry frame at simulation time ``t`` [s] (arrays as in ``static``)."""
+        rr, rec, e, z0 = self.rr, self.rec, self.e, self.z0
+        rec.set_time(TIMELINE, duration=t)
+        for name, xyz in (("messenger", mw), ("contact_wire", cw), ("droppers", drops)):
+            shown = np.array(xyz, dtype=np.float32)
+            shown[..., 2] = z0[name] + e * (shown[..., 2] - z0[name])
+            rec.log(f"line/{name}", rr.LineStrips3D(
+                [shown] if name != "droppers" else shown, colors=COLORS[name],
+                radii=rr.Radius.ui_points(2.5 if name == "contact_wire" else 2.0)))
+        zc0 = float(np.interp(head_x, self.cw_x, self.cw_z))
+        z = zc0 + e * (head_z - zc0)
+        rec.log("pantograph/head", rr.LineStrips3D(
+            [[(head_x, -BOW_HALF_WIDTH_M, z), (head_x, BOW_HALF_WIDTH_M, z)]],
+            colors=COLORS["pantograph"], radii=rr.Radius.ui_points(4.0)))
+
+    def scalars(self, t, x, force, z_wire, z_head, car_body_z=None,
+                wheel_rail_forces=None) -> None:
+        """Append samples (scalars or equal-length arrays); sent every ``SCALAR_CHUNK``."""
+        zc0 = np.interp(x, self.cw_x, self.cw_z)
+        values = {"plots/contact_force": force,
+                  "plots/uplift/contact_point": 1e3 * (np.asarray(z_wire) - zc0),
+                  "plots/uplift/pan_head": 1e3 * (np.asarray(z_head) - zc0)}
+        if self.has_vehicle and car_body_z is not None:
+            values["plots/vehicle/car_body_z"] = 1e3 * np.asarray(car_body_z)
+            f = np.asarray(wheel_rail_forces, dtype=float).reshape(-1, 4)
+            for i in range(4):
+                values[f"plots/wheel_rail_forces/wheel_{i + 1}"] = 1e-3 * f[:, i]
+        values[TIMELINE] = t
+        for key, v in values.items():
+            self._buf.setdefault(key, []).append(np.atleast_1d(np.asarray(v, dtype=float)))
+        self._n += np.size(t)
+        if self._n >= SCALAR_CHUNK:
+            self.send_scalars()
+
+    def send_scalars(self) -> None:
+        if not self._n:
+            return
+        rr, buf = self.rr, self._buf
+        times = rr.TimeColumn(TIMELINE, duration=np.concatenate(buf.pop(TIMELINE)))
+        for key, parts in buf.items():
+            rr.send_columns(key, indexes=[times],
+                            columns=rr.Scalars.columns(scalars=np.concatenate(parts)),
+                            recording=self.rec)
+        self._buf, self._n = {}, 0
+
+    def text(self, entity: str, body: str) -> None:
+        self.rec.log(entity, self.rr.TextDocument(body, media_type="text/markdown"),
+                     static=True)
+
+    def close(self) -> None:
+        """Send what is buffered and close the sink (idempotent)."""
+        atexit.unregister(self.close)
+        if self.rec is None:
+            return
+        try:
+            self.send_scalars()
+        finally:
+            rec, self.rec = self.rec, None
+            rec.flush(timeout_sec=30.0)
+            rec.disconnect()
+
+def _start_server(url: str) -> subprocess.Popen:
+    """A detached ``rerun --serve-grpc`` bound to the address of ``url``; it buffers the run
+    for viewers that connect later and outlives this process."""
+    from urllib.parse import urlparse
+
+    u = urlparse(url)
+    exe = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
+    host = u.hostname or "127.0.0.1"
+    try:
+        server = subprocess.Popen([exe, "--serve-grpc", "--bind", host, "--port", str(u.port)],
+                                  stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                  stderr=subprocess.DEVNULL, start_new_session=True)
+    except OSError as e:
+        raise ViewerError(f"--rerun serve: cannot start `rerun --serve-grpc`: {e}") from None
+    time.sleep(0.5)
+    if server.poll() is not None:
+        raise ViewerError(f"--rerun serve: `rerun --serve-grpc --bind {host} --port {u.port}` "
+                          "exited at once (is the port in use?)")
+    return server
+
+
+class RerunViewer:
+    """Observer (see ``observe.Observer``) that shows a run in Rerun."""
+
+    def __init__(self, view: RerunView, geometry_stride: int) -> None:
+        self.view = view
+        self.geometry_stride = geometry_stride
+
+    def wants_geometry(self, k: int) -> bool:
+        return k % self.geometry_stride == 0
+
+    def begin(self, scenario, line) -> None:
+        self.line = line
+        n0 = line.nodes0
+        self.drops = np.column_stack([line.drop_top, line.drop_bot])
+        has_vehicle = getattr(scenario, "vehicle_track", None) is not None
+        sim = scenario.simulation
+        self.view.open(has_vehicle, (float(n0[line.cw_nodes[0], 0]),
+                                     float(n0[line.cw_nodes[-1], 0])))
+        self.view.static(n0[line.mw_nodes], n0[line.cw_nodes], n0[self.drops],
+                         n0[np.column_stack([line.mw_supports, line.cw_supports])])
+        self.view.text("scenario", f"**{scenario.name}** at {sim.speed_kmh:g} km/h, "
+                       f"vertical deformation shown {self.view.e:g}x")
+
+    def step(self, sample, nodes) -> None:
+        v = sample.vehicle
+        self.view.scalars(sample.t, sample.x, sample.contact_force, sample.z_wire,
+                          sample.z_head, None if v is None else v["car_body_z"],
+                          None if v is None else v["wheel_rail_forces"])
+        if nodes is not None and sample.k % self.geometry_stride == 0:
+            line = self.line
+            self.view.frame(sample.t, nodes[line.mw_nodes], nodes[line.cw_nodes],
+                            nodes[self.drops], sample.x, sample.z_head)
+
+    def end(self, result) -> None:
+        try:
+            from .recording import statistics_json
+            self.view.text("statistics", f"```json\n{statistics_json(result)}\n```")
+        finally:
+            self.view.close()
