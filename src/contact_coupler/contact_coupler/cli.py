@@ -4,6 +4,8 @@
     railcat run SCENARIO [--out DIR] [--set KEY=VALUE ...] [--quiet]
     railcat validate [--quick]          (contact_coupler.reports.validation)
     railcat bench [--quick]             (contact_coupler.reports.bench)
+    railcat sweep FILE [--workers N] [--backend local|dask] [--scheduler ADDR] [--out DIR]
+    railcat study NAME|all [--workers N] [--backend ...] [--out DIR]   (contact_coupler.studies)
 
 ``run`` simulates SCENARIO (a built-in name or the path of a YAML file; ``--set`` overrides a
 dotted key with a value read by ``yaml.safe_load``) and writes to DIR (default
@@ -142,6 +144,9 @@ def _parser() -> argparse.ArgumentParser:
         description="Republish an MCAP recording on its ROS 2 topics with its timing, and/or "
                     "stream it to Rerun.")
     add_replay_arguments(p)
+
+    from .sweep import add_commands  # railcat sweep / study (contact_coupler.sweep, .studies)
+    add_commands(commands)
 
     for name, module, what in (("validate", "validation", "run the EN 50318 validation cases"),
                                ("bench", "bench", "time the simulator")):
