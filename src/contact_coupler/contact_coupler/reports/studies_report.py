@@ -118,19 +118,39 @@ def _why(got: dict) -> list[str]:
     lines = ["## Why our σ rises far less than the seed's", ""]
     spectra = got.get("spectra", (None, {}))[1] if "spectra" in got else {}
     roof = spectra.get("roof, 10 mm / 15 m") if spectra else None
-    text = ("Our DSA380 joins its lower frame to the roof with K3 = 0.1 N/m (≈ 0) and "
-            "C3 = 70 N s/m (scenario seed-300-*, as in the reference data). With K3 ≈ 0 the "
+    from ..scenario import load_scenario
+
+    pan = load_scenario("seed-300").pantograph
+    text = (f"Our DSA380 joins its lower frame to the roof with K3 = {pan.stiffnesses[-1]:g} "
+            f"N/m (≈ 0) and C3 = {pan.dampings[-1]:g} N s/m (the seed-300 scenarios, from the "
+            "reference data). With K3 ≈ 0 the "
             "roof's motion reaches the head only through C3 times the roof velocity")
     if roof:
         text += (f": in the 10 mm / 15 m case at 300 km/h the roof velocity has σ = "
                  f"{roof['velocity_std_m_s'] * 1e3:.1f} mm/s in the evaluation window, so the "
                  f"lower stage passes a force of σ ≈ {roof['c3_force_std_N']:.2f} N, against "
                  f"σ = {roof['sigma_smooth_N']:.2f} N of the contact force on smooth track")
-    text += (". The contact force is then dominated by the catenary's own span and dropper "
-             "periodicity, and irregularity adds little. The seed's σ (up to 55.6 N) rising "
-             "strongly with irregularity implies a much stiffer path from the roof to the "
-             "head than our parameters give; we did not tune parameters to match. The "
-             "lower-frame study shows the mechanism: raising K3 raises σ.")
+    text += ". So irregularity changes the contact force little in our model"
+    if "wave-depth" in got:
+        rows = got["wave-depth"][0]["depth"]
+        changes = []
+        for r in A._sel(rows, {A.DEPTH: 0.012}):
+            base = A._sel(rows, {A.SPEED: r[A.SPEED], A.WAVELENGTH: r[A.WAVELENGTH],
+                                 A.DEPTH: 0.0})[0]
+            changes.append(100.0 * (r["std_N"] - base["std_N"]) / base["std_N"])
+        text += (f": 12 mm of harmonic irregularity changes σ by {min(changes):+.1f} % to "
+                 f"{max(changes):+.1f} % (wave-depth study)")
+    text += (". The seed's σ (up to 55.6 N at 350 km/h) and its sharp rise with wave depth "
+             "imply a much stiffer path from the roof to the head than our parameters give; "
+             "we did not tune parameters to match.")
+    if "lower-frame" in got:
+        rows = got["lower-frame"][0]["k3"]
+        vals = A._values(rows, A.K3)
+        m0 = A._sigma(A._sel(rows, {A.K3: vals[0]}))
+        m1 = A._sigma(A._sel(rows, {A.K3: vals[-1]}))
+        text += (f" The lower-frame study tests the mechanism directly: K3 from {vals[0]:g} to "
+                 f"{vals[-1]:g} N/m changes σ from {m0:.2f} to {m1:.2f} N "
+                 f"({A._pct(m1, m0)}).")
     return lines + [text, ""]
 
 

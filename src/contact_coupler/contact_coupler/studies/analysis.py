@@ -409,22 +409,24 @@ def _slab_figures(study, tables, out):
                  "slab" if "slab" in s else "ballasted") for s in supports]) for v in speeds]
     figs = [_histories(study, out, "slab", panels, "slab_histories.png",
                        "Ballasted against ballastless track (seed Figs 21-23)")]
-    fig, ax = _single()
-    seeds = _values(rows, SEED)
-    width = 0.8 / (len(seeds) + 1)
-    for i, s in enumerate(supports):
-        for n, v in enumerate(speeds):
-            xs = n * 3 + i
-            vals = [_sel(rows, {SPEED: v, SUPPORT: s, SEED: k})[0]["std_N"] for k in seeds]
-            ax.bar(xs, np.mean(vals), color=f"C{i}", alpha=0.6,
-                   label=("slab" if "slab" in s else "ballasted") if n == 0 else None)
-            ax.plot([xs] * len(vals), vals, "k.", ms=4)
-    ax.set_xticks([n * 3 + 0.5 for n in range(len(speeds))], [f"{v:g} km/h" for v in speeds])
-    ax.set(ylabel="σ of the contact force [N]")
-    ax.grid(alpha=0.3, axis="y")
-    ax.legend(fontsize="small")
-    fig.suptitle("Ballasted against slab track, class 1: σ (bars: mean, dots: each seed; "
-                 "seed Fig. 24)", fontsize="medium")
+    # the differences are a fraction of a newton on ~30 N: one line per random profile from
+    # ballasted to slab, so that each pair's change is visible
+    fig, axes = _figure(1, len(speeds), height=3.2, width=3.6)
+    for n, v in enumerate(speeds):
+        ax = axes[0, n]
+        pairs = [[_sel(rows, {SPEED: v, SUPPORT: s, SEED: k})[0]["std_N"] for s in supports]
+                 for k in _values(rows, SEED)]
+        for k, pair in zip(_values(rows, SEED), pairs):
+            ax.plot([0, 1], pair, "o-", ms=4, color="0.6", label="one random profile" if k == seed0
+                    else None)
+        ax.plot([0, 1], np.mean(pairs, axis=0), "s-", color="C3", lw=2, label="mean")
+        ax.set_xticks([0, 1], ["slab" if "slab" in s else "ballasted" for s in supports])
+        ax.set(title=f"{v:g} km/h", ylabel="σ of the contact force [N]" if n == 0 else "",
+               xlim=(-0.3, 1.3))
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize="small")
+    fig.suptitle("Ballasted against slab track, class 1: σ per random profile (seed Fig. 24)",
+                 fontsize="medium")
     figs.append(_save(fig, out, "slab_sigma.png"))
     return figs, {}
 
