@@ -261,20 +261,25 @@ def run_point(point: Point, folder: str) -> dict:
     out = Path(folder)
     out.mkdir(parents=True, exist_ok=True)
     wall0 = time.perf_counter()
-    record = dict(id=point.id, params=point.params, base=point.base,
-                  overrides=point.overrides)
     try:
         result = run(load_scenario(point.base, point.overrides))
         _write_outputs(out, result, _override_items(point.overrides))
-        record.update(status="ok" if result.failure is None else "failed",
-                      message=result.failure or "")
+        status, message = ("ok" if result.failure is None else "failed"), result.failure or ""
     except Exception as e:  # noqa: BLE001 -- one point's error must not stop the sweep
-        record.update(status="error", message=f"{type(e).__name__}: {e}")
+        status, message = "error", f"{type(e).__name__}: {e}"
         (out / "stats.json").unlink(missing_ok=True)
-    record["wall_s"] = time.perf_counter() - wall0
-    # the worker's BLAS thread limits, to show that each run had one thread
-    record["blas_threads"] = {v: os.environ.get(v) for v in _BLAS_VARS}
-    (out / POINT_FILE).write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
+    return _record(point, folder, status, message, time.perf_counter() - wall0)
+
+
+def _record(point: Point, folder: str, status: str, message: str, wall: float) -> dict:
+    """Write and return the point's ``point.json``."""
+    record = dict(id=point.id, params=point.params, base=point.base,
+                  overrides=point.overrides, status=status, message=message, wall_s=wall,
+                  # the worker's BLAS thread limits, to show that each run had one thread
+                  blas_threads={v: os.environ.get(v) for v in _BLAS_VARS})
+    Path(folder).mkdir(parents=True, exist_ok=True)
+    (Path(folder) / POINT_FILE).write_text(json.dumps(record, indent=2) + "\n",
+                                           encoding="utf-8")
     return record
 
 
@@ -329,15 +334,24 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int = 1, backend: str =
 def _run_local(tasks, workers, scheduler, bar) -> None:
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
 
     # spawn: a fresh interpreter per worker, so the BLAS limit is in place before numpy loads
     # and no state of the parent (open files, threads) is copied into the workers
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=context) as pool:
-        futures = [pool.submit(_run_task, t) for t in tasks]
+        futures = {pool.submit(_run_task, t): t for t in tasks}
         try:
             for future in as_completed(futures):
-                bar.step(future.result())
+                try:
+                    record = future.result()
+                except BrokenProcessPool as e:
+                    # a worker died (killed, out of memory, crashed in native code): the
+                    # points not finished are reported as errors (a rerun resumes them),
+                    # the finished ones stand
+                    record = _record(*futures[future], "error",
+                                     f"the worker process died ({e})", 0.0)
+                bar.step(record)
         except BaseException:
             for f in futures:
                 f.cancel()

@@ -417,8 +417,8 @@ def _slab_figures(study, tables, out):
         pairs = [[_sel(rows, {SPEED: v, SUPPORT: s, SEED: k})[0]["std_N"] for s in supports]
                  for k in _values(rows, SEED)]
         for k, pair in zip(_values(rows, SEED), pairs):
-            ax.plot([0, 1], pair, "o-", ms=4, color="0.6", label="one random profile" if k == seed0
-                    else None)
+            ax.plot([0, 1], pair, "o-", ms=4, color="0.6",
+                    label="one random profile" if k == seed0 else None)
         ax.plot([0, 1], np.mean(pairs, axis=0), "s-", color="C3", lw=2, label="mean")
         ax.set_xticks([0, 1], ["slab" if "slab" in s else "ballasted" for s in supports])
         ax.set(title=f"{v:g} km/h", ylabel="σ of the contact force [N]" if n == 0 else "",
