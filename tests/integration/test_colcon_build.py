@@ -38,3 +38,56 @@ def test_colcon_build_installs_ament_layout(tmp_path):
 
     railcat = install / "contact_coupler/lib/contact_coupler/railcat"
     assert railcat.is_file() and os.access(railcat, os.X_OK)
+
+    _installed_graph_runs(install, tmp_path)
+
+
+EXECUTABLES = {"catenary_sim": "catenary_node", "vehicle_track_sim": "vehicle_track_node",
+               "contact_coupler": "coupler_node"}
+
+
+def _installed_graph_runs(install: Path, tmp_path: Path) -> None:
+    """What ``ros2 run <pkg> <exe>`` would start: the package found through the ament index
+    (AMENT_PREFIX_PATH as the install space's setup script sets it), the executable at
+    ``<prefix>/lib/<pkg>/<exe>``; the three, started so, run the short line to the end."""
+    env = dict(os.environ, AMENT_PREFIX_PATH=os.pathsep.join(str(install / p) for p in PACKAGES),
+               ROS_DOMAIN_ID=str(200 + os.getpid() % 30),
+               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    lookup = subprocess.run(
+        [sys.executable, "-c", "import sys; from ament_index_python.packages import "
+         "get_package_prefix as p; print('\\n'.join(p(n) for n in sys.argv[1:]))",
+         *EXECUTABLES], env=env, capture_output=True, text=True, timeout=60)
+    assert lookup.returncode == 0, lookup.stderr
+    prefixes = dict(zip(EXECUTABLES, lookup.stdout.split()))
+    params = REPO / "ros_ws" / "params" / "railcat.yaml"
+    short_line = REPO / "tests" / "data" / "short-line.yaml"
+    procs = {}
+    for pkg, exe in EXECUTABLES.items():
+        path = Path(prefixes[pkg]) / "lib" / pkg / exe
+        assert path == install / pkg / "lib" / pkg / exe
+        assert path.is_file() and os.access(path, os.X_OK), path
+        procs[pkg] = subprocess.Popen(
+            [str(path), "--ros-args", "--params-file", str(params),
+             # node-specific rules: the file's coupler section would win over plain -p
+             "-p", f"{exe.removesuffix('_node')}:scenario:={short_line}",
+             "-p", f"coupler:out:={tmp_path / 'out'}", "-p", "coupler:quiet:=true"],
+            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        try:
+            out, err = procs["contact_coupler"].communicate(timeout=300)
+        except subprocess.TimeoutExpired:
+            for p in procs.values():
+                p.kill()
+            raise AssertionError("the installed graph did not finish: " + " | ".join(
+                p.communicate()[1] for p in procs.values()))
+        assert procs["contact_coupler"].returncode == 0, out + err
+        for pkg in ("catenary_sim", "vehicle_track_sim"):
+            _, perr = procs[pkg].communicate(timeout=30)
+            assert procs[pkg].returncode == 0, perr
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                p.kill()
+                p.communicate()
+    stats = (tmp_path / "out" / "stats.json").read_text()
+    assert '"failure": null' in stats

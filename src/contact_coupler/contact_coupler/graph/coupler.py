@@ -51,9 +51,11 @@ class RosTransport:
         self.seq = dict.fromkeys(ROLES, 0)
         self.replies = dict.fromkeys(ROLES)
         self.ready = dict.fromkeys(ROLES)
-        for r in ROLES:
+        self.inbox = nc.Inbox(node, [
             node.create_subscription(Float64MultiArray, topic(r, "reply"),
                                      lambda m, r=r: self._on_reply(r, m), STEP_QOS)
+            for r in ROLES])
+        for r in ROLES:
             node.create_subscription(String, topic(r, "ready"),
                                      lambda m, r=r: self._on_ready(r, m), READY_QOS)
         self.clock = node.create_publisher(Clock, "/clock", STEP_QOS)
@@ -128,7 +130,7 @@ class RosTransport:
                     f"the {' and '.join(silent)} node went silent: no answer to "
                     f"{KIND_NAMES[kind]} of step {step} (t = {step * self.dt:.4f} s) within "
                     f"{limit:g} s")
-            self.executor.spin_once(timeout_sec=min(0.05, max(limit - waited, 0.0)))
+            self.inbox.wait(min(0.05, max(limit - waited, 0.0)))
         self.exchanges += 1
         self.exchange_s += time.monotonic() - t0
         return out
@@ -195,7 +197,8 @@ class RosTransport:
         nodes = cat[n_sup:].reshape(-1, 3).copy() if geometry else None
         veh = out["vehicle_track"]
         self._next_head = (t_after, veh[0], veh[1])
-        self.clock.publish(_clock(t_next))
+        if self.clock.get_subscription_count():  # a publish costs ~0.2 ms: only if heard
+            self.clock.publish(_clock(t_next))
         return uplift, (unflatten(veh[2:]) if veh.size > 2 else None), nodes
 
     def stop(self) -> dict:

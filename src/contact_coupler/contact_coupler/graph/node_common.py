@@ -20,6 +20,7 @@ from __future__ import annotations
 import os
 import signal
 import sys
+from contextlib import ExitStack
 
 # One BLAS thread, as the in-process run (set before numpy is first imported).
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -27,6 +28,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import rclpy  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.signals import SignalHandlerOptions  # noqa: E402
@@ -88,6 +90,39 @@ def executor_for(node: Node) -> SingleThreadedExecutor:
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     return ex
+
+
+class Inbox:
+    """Waits for and dispatches the messages of a few subscriptions, and nothing else.
+
+    On the hot path of the lockstep an executor costs more than the message: its spin_once
+    rebuilds a wait set from every entity of the node on each call (about 0.4 ms here). This
+    waits on the given subscriptions only and calls their callbacks itself."""
+
+    def __init__(self, node: Node, subscriptions: list):
+        self.context, self.subs = node.context, list(subscriptions)
+
+    def wait(self, timeout_s: float) -> int:
+        """Wait up to ``timeout_s`` for a message; dispatch every one there is; how many."""
+        with ExitStack() as stack:
+            stack.enter_context(self.context.handle)
+            for sub in self.subs:
+                stack.enter_context(sub.handle)
+            ws = _rclpy.WaitSet(len(self.subs), 0, 0, 0, 0, 0, self.context.handle)
+            ws.clear_entities()
+            for sub in self.subs:
+                ws.add_subscription(sub.handle)
+            ws.wait(max(int(timeout_s * 1e9), 0))
+        n = 0
+        for sub in self.subs:
+            while True:
+                with sub.handle:
+                    taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                if taken is None:
+                    break
+                sub.callback(taken[0])
+                n += 1
+        return n
 
 
 def shutdown(node: Node | None, executor: SingleThreadedExecutor | None) -> None:

@@ -33,31 +33,30 @@ def serve(role: str, build, argv: list[str] | None = None) -> int:
     from ..cli import UsageError
     from ..scenario import ScenarioError
     nc.init(argv)
-    node = executor = None
+    node = None
     try:
         node = nc.Node(role)
         p = nc.declare_run_parameters(node)
-        executor = nc.executor_for(node)
         try:
             handler = build(nc.load(p))
         except (ScenarioError, UsageError) as e:
             nc.error(role, str(e))
             return nc.EXIT_USAGE
-        return _Partner(role, node, executor, handler, p).loop()
+        return _Partner(role, node, handler, p).loop()
     except KeyboardInterrupt:
         return nc.EXIT_INTERRUPTED
     finally:
-        nc.shutdown(node, executor)
+        nc.shutdown(node, None)
 
 
 class _Partner:
-    def __init__(self, role, node, executor, handler, p):
-        self.role, self.node, self.executor, self.handler = role, node, executor, handler
+    def __init__(self, role, node, handler, p):
+        self.role, self.node, self.handler = role, node, handler
         self.timeout, self.startup_timeout = p["timeout_s"], p["startup_timeout_s"]
         self.reply = node.create_publisher(Float64MultiArray, topic(role, "reply"), STEP_QOS)
         self.ready = node.create_publisher(String, topic(role, "ready"), READY_QOS)
-        node.create_subscription(Float64MultiArray, topic(role, "request"), self._on_request,
-                                 STEP_QOS)
+        self.inbox = nc.Inbox(node, [node.create_subscription(
+            Float64MultiArray, topic(role, "request"), self._on_request, STEP_QOS)])
         self.seq = SequenceCheck(f"{role}: request from the coupler")
         self.token = p["run_token"]
         self.last_request = None
@@ -72,11 +71,11 @@ class _Partner:
                 nc.error(self.role, f"no coupler subscribed to {topic(self.role, 'reply')} "
                                     f"within {self.startup_timeout:g} s")
                 return nc.EXIT_FAILED
-            self.executor.spin_once(timeout_sec=POLL_S)
+            time.sleep(POLL_S)  # discovery runs in the middleware's threads
         doc = dict(self.handler.ready(), role=self.role, run_token=self.token)
         self.ready.publish(String(data=json.dumps(doc)))
         while not self.stopped:
-            self.executor.spin_once(timeout_sec=POLL_S)
+            self.inbox.wait(POLL_S)
             if self.failure is not None:
                 nc.error(self.role, self.failure)
                 return nc.EXIT_FAILED
