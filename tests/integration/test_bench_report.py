@@ -16,11 +16,32 @@ TABLE_HEADER = ("| scenario | stretch [m] | simulated [s] | wall [s] | real-time
 PROFILE_HEADER = "| function | calls | tottime [s] | % of total | per call [µs] |"
 
 
+class _FakeSection:
+    """Stands in for the graph/recording/sweep sections (each tested on its own), which
+    would add minutes of runs here."""
+
+    @staticmethod
+    def measure(quick):
+        return {"quick": quick}
+
+    @staticmethod
+    def render(result):
+        return ["## A fake extra section", "", f"quick={result['quick']}", ""]
+
+
 @pytest.fixture(scope="module")
 def quick_report(tmp_path_factory):
     out = tmp_path_factory.mktemp("bench") / "B.md"
-    status = bench.main(["--quick", "--out", str(out)])
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(bench.sections, "MODULES", ("fake",))
+        mp.setattr(bench.sections, "load", lambda name: _FakeSection)
+        status = bench.main(["--quick", "--out", str(out)])
     return status, out.read_text(encoding="utf-8")
+
+
+def test_the_extra_sections_end_the_report(quick_report):
+    _, text = quick_report
+    assert text.rstrip().endswith("## A fake extra section\n\nquick=True")
 
 
 def _table_rows(text: str, header: str) -> list[list[str]]:

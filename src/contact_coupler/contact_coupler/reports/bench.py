@@ -16,7 +16,10 @@ and once under cProfile, for where that time goes. The report's "what would clos
 estimate applies the profile's shares of the stepping time to the plain step time. Each child
 also reports its CPU time over its wall time: below 100 % its core ran other processes too.
 
-Full run: the six built-in scenarios over their whole line (about 10^4 steps each, minutes
+Then the sections of ``reports.sections.MODULES`` run one at a time, alone: the ROS 2 graph
+against the in-process run, the cost of recording and the viewer, the sweep throughput.
+
+Full run: the built-in scenarios over their whole line (about 10^4 steps each, minutes
 apiece) plus the profile. ``--quick``: ``en50318-2002-250`` over the short stretch plus the
 profile, well under a minute. The report goes to ``BENCHMARKS.md`` in the repository root (the
 nearest parent of this file holding a ``Makefile``) unless ``--out`` says otherwise.
@@ -40,6 +43,8 @@ from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
+
+from . import sections
 
 TARGET_SCENARIO = "en50318-2002-300"
 TARGET_RTF = 1.0  # acceptance: real time on one core with the full nonlinear model
@@ -96,9 +101,18 @@ def main(argv: list[str] | None = None) -> int:
         # alone, so that its step time is also the uncontended reference
         prof = _run_jobs([_job("profile", TARGET_SCENARIO, SHORT_STRETCH)], cpus[:1])[0]
         load.append(os.getloadavg()[0])
+        extra = []
+        for name in sections.MODULES:  # graph, recording, sweep: one at a time, alone
+            print(f"  section {name}", flush=True)
+            module = sections.load(name)
+            try:
+                extra.append(module.render(module.measure(args.quick)))
+            except (RuntimeError, OSError) as e:
+                raise BenchError(f"{name}: {e}") from None
         command = "railcat bench" + (" --quick" if args.quick else "")
         text = render(results, prof, command=command, started=started, cpus=cpus,
-                      workers=workers, load=load, commit=_git_commit(), vt_case=vt)
+                      workers=workers, load=load, commit=_git_commit(), vt_case=vt,
+                      extra_sections=extra)
         out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text(text, encoding="utf-8")
     except BenchError as e:
@@ -436,7 +450,7 @@ def _status(rtf: float) -> str:
 
 def render(cases: list[dict], prof_case: dict, *, command: str, started: datetime,
            cpus: list[int], workers: int, load: list[float], commit: str,
-           vt_case: dict | None = None) -> str:
+           vt_case: dict | None = None, extra_sections: list[list[str]] = ()) -> str:
     """The text of BENCHMARKS.md from the children's results (``load``: the 1-minute load
     average before and after the runs)."""
     first = cases[0]
@@ -513,6 +527,8 @@ def render(cases: list[dict], prof_case: dict, *, command: str, started: datetim
         lines += _vehicle_track_lines(vt_case, cases)
     lines += _profile_lines(prof_case)
     lines += _gap_lines(prof_case)
+    for section in extra_sections:
+        lines += section
     return "\n".join(lines) + "\n"
 
 

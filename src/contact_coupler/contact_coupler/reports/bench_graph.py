@@ -14,7 +14,6 @@ exchange that overhead over the exchanges per step. Full: ``seed-300`` over its 
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import statistics
@@ -23,6 +22,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from .sections import section_main
 
 SCENARIO = "seed-300"
 TARGET_RATIO = 1.5
@@ -104,11 +105,7 @@ def render(result: dict) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m contact_coupler.reports.bench_graph")
-    p.add_argument("--quick", action="store_true", help="first span only, 2 runs each")
-    args = p.parse_args(argv)
-    print("\n".join(render(measure(args.quick))))
-    return 0
+    return section_main(sys.modules[__name__], argv)
 
 
 if __name__ == "__main__":

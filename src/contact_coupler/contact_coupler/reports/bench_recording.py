@@ -12,7 +12,6 @@ each; ``--quick``: over its first span (48 m, ~1150 steps), 3 runs each. Target:
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import resource
@@ -22,6 +21,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from .sections import section_main
 
 SCENARIO = "seed-300"
 TARGET_PCT = 20.0
@@ -117,11 +118,7 @@ def render(result: dict) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="bench_recording", description=__doc__.split("\n")[0])
-    parser.add_argument("--quick", action="store_true", help="a shorter stretch")
-    args = parser.parse_args(argv)
-    print("\n".join(render(measure(args.quick))))
-    return 0
+    return section_main(sys.modules[__name__], argv)
 
 
 if __name__ == "__main__":

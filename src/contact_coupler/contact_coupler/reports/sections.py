@@ -1,0 +1,25 @@
+"""The extra sections of BENCHMARKS.md: each module has ``measure(quick) -> dict`` and
+``render(result) -> list[str]`` (markdown lines); ``railcat bench`` runs them after its own
+cases, one at a time, and each also runs alone with ``python -m <module> [--quick]``."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+
+MODULES = ("bench_graph", "bench_recording", "bench_sweep")
+
+
+def load(name: str):
+    return importlib.import_module(f"contact_coupler.reports.{name}")
+
+
+def section_main(module, argv: list[str] | None = None) -> int:
+    """The ``main`` of a section module: measure, print the section."""
+    name = module.__name__.rsplit(".", 1)[-1]
+    parser = argparse.ArgumentParser(prog=f"python -m contact_coupler.reports.{name}",
+                                     description=module.__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="a shorter, coarser version")
+    args = parser.parse_args(argv)
+    print("\n".join(module.render(module.measure(args.quick))))
+    return 0
