@@ -3,7 +3,8 @@
 Sections: element and shape-finding checks against exact solutions; EN 50318:2002 (16
 statistics against their acceptance ranges); the 55 m benchmark-like case against the seed's
 Table 1 ranges; the seed's line; mesh and time-step convergence; the sensitivity of every value
-that was chosen where the sources are silent. Every number in the report is computed by this
+that was chosen where the sources are silent; the vehicle and track; the ROS 2 graph against
+the in-process run. Every number in the report is computed by this
 module in the run that writes it. Runs go to a pool of worker processes (``--workers``).
 """
 
@@ -418,6 +419,8 @@ def main(argv=None) -> int:
         L.append("")
     from .vehicle_track_checks import sections
     L += sections(img, quick=a.quick, workers=a.workers)
+    from .graph_check import section as graph_section
+    L += graph_section(quick=a.quick)
     a.out.write_text("\n".join(L) + "\n")
     raw = {":".join(map(str, k)): {kk: vv for kk, vv in r.items() if kk not in ("x", "fc")}
            for k, r in res.items()}
