@@ -161,7 +161,7 @@ def _assert_all_gone(children, within):
 
 @pytest.mark.parametrize("victim", ["catenary", "vehicle_track"])
 def test_a_killed_partner_stops_the_run_naming_it(tmp_path, victim):
-    proc, children = _start_graph(tmp_path)
+    proc, children = _start_graph(tmp_path, ["--record"])
     children[victim].send_signal(signal.SIGKILL)
     killed_at = time.monotonic()
     out, err = proc.communicate(timeout=60)
@@ -174,6 +174,12 @@ def test_a_killed_partner_stops_the_run_naming_it(tmp_path, victim):
     assert doc["run"]["steps"] > 0
     header, rows = _columns(tmp_path / "timeseries.csv")
     assert len(rows) == doc["run"]["steps"] + 1
+    # the coupler's recording is closed and readable: a force sample per step computed
+    from rosbags.rosbag2 import Reader
+    with Reader(tmp_path / "recordings" / "seed-300") as bag:
+        counts = {c.topic: c.msgcount for c in bag.connections}
+    assert counts["/contact/force"] == doc["run"]["steps"] + 1
+    assert counts["/railcat/statistics"] == 1
 
 
 def test_a_killed_coupler_stops_the_partners(tmp_path):

@@ -104,7 +104,7 @@ def _observer_argv(args) -> list[str]:
         if value == a.default or not a.option_strings:
             continue
         flag = a.option_strings[-1]
-        if a.nargs == 0:
+        if a.nargs == 0 or (a.nargs == "?" and value == a.const):
             words.append(flag)
         else:
             words += [flag, str(value)]
