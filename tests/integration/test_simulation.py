@@ -1,6 +1,7 @@
 """The simulation facade: a run that goes wrong stops, says when and why, and keeps its data."""
 
 import numpy as np
+import pytest
 
 from contact_coupler.scenario import load_scenario
 from contact_coupler.simulation import run
@@ -23,3 +24,44 @@ def test_a_non_finite_vehicle_track_state_stops_the_run(monkeypatch):
     assert "vehicle-track solution is no longer finite" in r.failure
     assert r.run["steps"] == 20 and r.stats is None  # the 20 good steps are kept
     assert np.all(np.isfinite(r.contact_force))
+
+
+class _Watcher:
+    """An observer that asks for geometry every 10 steps and breaks at step ``fail_at``."""
+
+    def __init__(self, fail_at=None):
+        self.fail_at, self.steps, self.geometry, self.ended = fail_at, 0, 0, None
+
+    def wants_geometry(self, k):
+        return k % 10 == 0
+
+    def begin(self, scenario, line):
+        self.n_nodes = line.nodes0.shape[0]
+
+    def step(self, sample, nodes):
+        if sample.k == self.fail_at:
+            raise RuntimeError("observer bug")
+        self.steps += 1
+        if nodes is not None:
+            assert nodes.shape == (self.n_nodes, 3)
+            self.geometry += 1
+
+    def end(self, result):
+        self.ended = result
+
+
+def test_observers_see_every_step_and_geometry_when_asked():
+    w = _Watcher()
+    r = run(load_scenario("tests/data/short-line.yaml"), observers=[w])
+    assert w.steps == r.run["steps"] + 1  # the initial state and every committed step
+    assert w.geometry == r.run["steps"] // 10 + 1
+    assert w.ended is r
+
+
+def test_an_observer_bug_still_closes_every_observer():
+    broken, other = _Watcher(fail_at=5), _Watcher()
+    with pytest.raises(RuntimeError, match="observer bug"):
+        run(load_scenario("tests/data/short-line.yaml"), observers=[other, broken])
+    assert other.ended is not None and broken.ended is not None
+    assert other.ended.failure == "internal error: RuntimeError: observer bug"
+    assert other.ended.run["steps"] == 5  # step 5 was computed before its observer broke

@@ -150,7 +150,7 @@ def run(s: Scenario, progress=None, observers=(), link=None) -> RunResult:
         for name, a in veh.items():
             a[0] = init.vehicle[name]
     fc[0], zh[0], zw[0] = init.contact_force, init.z_head, init.z_wire
-    failure = None
+    failure = unexpected = None
     done = 0
     observers = list(observers)
     for o in observers:
@@ -187,6 +187,8 @@ def run(s: Scenario, progress=None, observers=(), link=None) -> RunResult:
         failure = f"partner lost: {e}"
     except KeyboardInterrupt:
         failure = f"interrupted by the user at t = {done * dt:.4f} s"
+    except Exception as e:  # a bug: still close the observers' files, then let it surface
+        failure, unexpected = f"internal error: {type(e).__name__}: {e}", e
     wall = time.perf_counter() - wall0
     step_wall = time.perf_counter() - step0
     if progress is not None and failure is None:
@@ -214,6 +216,8 @@ def run(s: Scenario, progress=None, observers=(), link=None) -> RunResult:
                        stats, run_info, warnings, failure)
     for o in observers:
         o.end(result)
+    if unexpected is not None:
+        raise unexpected
     return result
 
 

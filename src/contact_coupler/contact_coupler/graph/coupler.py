@@ -259,10 +259,16 @@ def main(argv: list[str] | None = None) -> int:
         except PartnerLost as e:
             nc.error("coupler", str(e))
             return nc.EXIT_FAILED
-        status = run_and_report(s, out, p["overrides"], quiet=node.get_parameter("quiet").value,
-                                link=link, observers=observers,
-                                banner="  graph            catenary, vehicle_track and coupler "
-                                       "nodes over ROS 2 topics")
+        try:
+            status = run_and_report(s, out, p["overrides"],
+                                    quiet=node.get_parameter("quiet").value, link=link,
+                                    observers=observers,
+                                    banner="  graph            catenary, vehicle_track and "
+                                           "coupler nodes over ROS 2 topics")
+        except (ScenarioError, UsageError) as e:  # e.g. a recording that cannot be opened
+            link.stop()
+            nc.error("coupler", str(e))
+            return nc.EXIT_USAGE
         saw = link.stop()
         _write_graph_info(out, link, saw)
         lost = [r for r in ROLES if saw[r] is not None and saw[r] != link.seq[r]]
