@@ -121,6 +121,7 @@ class _Graph:
         self.env, self.params, self.timeout, self.domain = env, params, timeout, domain
         self.procs = {}
         self.interrupts = 0
+        self.stopped_coupler = False  # stopped by us: a partner had died
 
     def _start(self, name: str) -> None:
         cmd = [sys.executable, "-m", MODULES[name], "--ros-args", "--params-file",
@@ -155,6 +156,7 @@ class _Graph:
                     # a partner died before the coupler could notice (e.g. while starting)
                     self._report_partners()
                     coupler.send_signal(signal.SIGTERM)
+                    self.stopped_coupler = True
                     partner_gone = float("inf")
             deadline = time.monotonic() + max(GRACE_S, self.timeout + 1.0)
             while time.monotonic() < deadline and any(
@@ -177,6 +179,8 @@ class _Graph:
         if code < 0:
             nc.error("graph", f"the coupler node died ({signal.Signals(-code).name}); the "
                               "partners were stopped; outputs were not written")
+            return nc.EXIT_FAILED
+        if self.stopped_coupler:
             return nc.EXIT_FAILED
         if self.interrupts and code == 0:
             return nc.EXIT_INTERRUPTED
