@@ -86,7 +86,8 @@ def run_study(study: Study, out: str | Path, *, workers: int = 1, backend: str =
     tables = {label: run_sweep(sweep, out / label, workers=workers, backend=backend,
                                scheduler=scheduler, stream=stream)
               for label, sweep in study.sweeps.items()}
-    analysis.write_outputs(study, tables, out)
+    written = analysis.write_outputs(study, tables, out)
+    print(f"study {study.name}: wrote " + ", ".join(str(p) for p in written), flush=True)
     return tables
 
 

@@ -269,10 +269,15 @@ def _wavelength_findings(study, tables, numbers):
                      f"({lo['std_N']:.2f} N) | {at.get(20.0, float('nan')):.2f} | "
                      f"{at.get(80.0, float('nan')):.2f} | {SEED_SIGMA_MAX.get(v, float('nan')):g}"
                      " N |")
+    from ..scenario import load_scenario
+
+    p = study.sweeps["wavelength"].points[0]
+    span = load_scenario(p.base, p.overrides).catenary.span_length
     lines += ["", "**Extremes.** The seed puts the largest σ at 80 m for both speeds (47.9 N "
               "at 300 km/h, 55.6 N at 350 km/h) and the overall smallest at 20 m. The table "
-              "gives where our model puts them; the seed prints only those two maxima, so "
-              "the other wavelengths are compared by shape (figure)."]
+              f"gives where our model puts them (the span length is {span:g} m); the seed "
+              "prints only those two maxima, so the other wavelengths are compared by shape "
+              "(figure)."]
     return lines
 
 
