@@ -99,12 +99,16 @@ def _key_numbers(got: dict) -> list[str]:
                                        ("k3", A.K3, "K3", "raises σ")):
             rows = tables[label]
             vals = A._values(rows, key)
-            m0 = A._sigma(A._sel(rows, {key: vals[0]}))
-            m1 = A._sigma(A._sel(rows, {key: vals[-1]}))
+            means = [A._sigma(A._sel(rows, {key: v})) for v in vals]
+            m0, m1 = means[0], means[-1]
             want = m1 < m0 if name == "C3" else m1 > m0
+            shape = A._monotonic(means)
+            if shape == "is not monotonic":
+                low = vals[means.index(min(means))]
+                shape = f"not monotonic: smallest at {name} = {low:g}"
             row(f"raising {name} ({vals[0]:g} → {vals[-1]:g})", seed,
-                f"σ {m0:.2f} → {m1:.2f} N ({m1 - m0:+.2f} N)",
-                "same direction" if want else "differ")
+                f"σ {m0:.2f} → {m1:.2f} N ({m1 - m0:+.2f} N); {shape}",
+                "same direction end to end" if want else "differ")
     if "spectra" in got and got["spectra"][1]:
         car = got["spectra"][1].get("car body, 10 mm / 15 m")
         if car:
@@ -150,7 +154,8 @@ def _why(got: dict) -> list[str]:
         m1 = A._sigma(A._sel(rows, {A.K3: vals[-1]}))
         text += (f" The lower-frame study tests the mechanism directly: K3 from {vals[0]:g} to "
                  f"{vals[-1]:g} N/m changes σ from {m0:.2f} to {m1:.2f} N "
-                 f"({A._pct(m1, m0)}).")
+                 f"({A._pct(m1, m0)}; the seed's largest σ at 300 km/h is "
+                 f"{A.SEED_SIGMA_MAX[300.0]:g} N).")
     return lines + [text, ""]
 
 

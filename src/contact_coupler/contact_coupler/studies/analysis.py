@@ -105,6 +105,13 @@ def _figure(rows: int, cols: int, height: float = 2.6, width: float = 4.6):
     return fig, axes
 
 
+def _bars(stats) -> np.ndarray:
+    """Error bars from (mean, min, max): the distances to min and max (round-off can make a
+    mean of equal values differ from them by an ulp: clipped at zero)."""
+    return np.maximum(np.array([[m - lo for m, lo, _ in stats], [hi - m for m, _, hi in stats]]),
+                      0.0)
+
+
 def _single():
     """One figure with one axes, for a σ-against-parameter plot."""
     fig, axes = _figure(1, 1, height=3.4, width=6.0)
@@ -375,7 +382,7 @@ def _class_figures(study, tables, out):
     for n, v in enumerate(speeds):
         stats = [_spread(_sel(rows, {SPEED: v, CLASS: c})) for c in classes]
         mean = np.array([s[0] for s in stats])
-        err = np.array([[s[0] - s[1] for s in stats], [s[2] - s[0] for s in stats]])
+        err = _bars(stats)
         ax.errorbar(np.array(classes) + (n - 0.5) * 0.1, mean, yerr=err, fmt="o-", ms=4,
                     capsize=3, color=f"C{n}", label=f"{v:g} km/h (mean, min–max of seeds)")
     ax.set(xlabel="track class (1 worst … 6 best)", ylabel="σ of the contact force [N]")
@@ -479,7 +486,7 @@ def _lower_frame_figures(study, tables, out):
         values = _values(rows, key)
         stats = [_spread(_sel(rows, {key: val})) for val in values]
         mean = np.array([s[0] for s in stats])
-        err = np.array([[s[0] - s[1] for s in stats], [s[2] - s[0] for s in stats]])
+        err = _bars(stats)
         axes[0, j].errorbar(values, mean, yerr=err, fmt="o-", ms=4, capsize=3)
         axes[0, j].set(xlabel=f"{name} [{unit}]", ylabel="σ of the contact force [N]")
         if label == "k3":
@@ -510,7 +517,10 @@ def _lower_frame_findings(study, tables, numbers):
         change = means[-1] - means[0]
         lines.append(f"- {name} from {values[0]:g} to {values[-1]:g}: σ {means[0]:.2f} → "
                      f"{means[-1]:.2f} N ({change:+.2f} N, {_pct(means[-1], means[0])}); σ "
-                     f"{_monotonic(means)}. The seed: raising {name} {want} σ.")
+                     f"{_monotonic(means)}, smallest at {name} = "
+                     f"{values[int(np.argmin(means))]:g} ({min(means):.2f} N), largest at "
+                     f"{values[int(np.argmax(means))]:g} ({max(means):.2f} N). The seed: "
+                     f"raising {name} {want} σ.")
     return lines
 
 
