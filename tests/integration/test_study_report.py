@@ -57,7 +57,7 @@ def test_report_states_the_trends_of_the_tables(tmp_path):
     assert "Missing" not in text
     assert "| σ, class 1 → class 6, 300 km/h | falls continuously |" in text
     assert "σ grows with wave depth in every case" in text
-    assert "| σ drop on slab track, class 1, 300 km/h | 0.26 N | +0.300 N | same sign |" in text
+    assert "| σ drop on slab track, class 1, 300 km/h | 0.26 N | +0.3000 N | same sign |" in text
     assert "K3 from 0.1 to 10000: σ" in text and "rises monotonically" in text
     assert "| wavelength of the smallest σ (both speeds) | 20 m | 50 m" in text
     assert "car-body spectral peak, 10 mm / 15 m | 0.067 m⁻¹ | 0.0667 m⁻¹ | agree" in text

@@ -91,7 +91,8 @@ def _key_numbers(got: dict) -> list[str]:
             a = A._sigma(A._sel(rows, {A.SPEED: v, A.SUPPORT: "seed-300-class1"}))
             b = A._sigma(A._sel(rows, {A.SPEED: v, A.SUPPORT: "seed-300-slab"}))
             row(f"σ drop on slab track, class 1, {v:g} km/h",
-                f"{A.SEED_SLAB_DROP[v]:.2f} N", f"{a - b:+.3f} N",
+                f"{A.SEED_SLAB_DROP[v]:.2f} N", f"{a - b:+.4f} N",
+                "no effect to speak of (below 0.01 N)" if abs(a - b) < 0.01 else
                 "same sign" if a - b > 0 else "opposite sign")
     if "lower-frame" in got:
         tables = got["lower-frame"][0]
@@ -134,7 +135,7 @@ def _why(got: dict) -> list[str]:
                  f"{roof['velocity_std_m_s'] * 1e3:.1f} mm/s in the evaluation window, so the "
                  f"lower stage passes a force of σ ≈ {roof['c3_force_std_N']:.2f} N, against "
                  f"σ = {roof['sigma_smooth_N']:.2f} N of the contact force on smooth track")
-    text += ". So irregularity changes the contact force little in our model"
+    text += ". So irregularity changes the contact force far less in our model than in the seed's"
     if "wave-depth" in got:
         rows = got["wave-depth"][0]["depth"]
         changes = []
@@ -144,6 +145,18 @@ def _why(got: dict) -> list[str]:
             changes.append(100.0 * (r["std_N"] - base["std_N"]) / base["std_N"])
         text += (f": 12 mm of harmonic irregularity changes σ by {min(changes):+.1f} % to "
                  f"{max(changes):+.1f} % (wave-depth study)")
+        if "wavelength" in got:
+            parts = []
+            for v in (300.0, 350.0):
+                smooth = A._sel(rows, {A.SPEED: v, A.DEPTH: 0.0})
+                sub = A._sel(got["wavelength"][0]["wavelength"], {A.SPEED: v})
+                if smooth and sub:
+                    s0 = smooth[0]["std_N"]
+                    lo, hi = (f(r["std_N"] for r in sub) for f in (min, max))
+                    parts.append(f"{100 * (lo - s0) / s0:+.1f} % to {100 * (hi - s0) / s0:+.1f} "
+                                 f"% at {v:g} km/h")
+            text += (", and 10 mm at wavelengths of 10-100 m puts σ at " + ", ".join(parts)
+                     + " of the smooth track's (wavelength study)")
     text += (". The seed's σ (up to 55.6 N at 350 km/h) and its sharp rise with wave depth "
              "imply a much stiffer path from the roof to the head than our parameters give; "
              "we did not tune parameters to match.")

@@ -264,8 +264,8 @@ def _wavelength_figures(study, tables, out):
 
 def _wavelength_findings(study, tables, numbers):
     rows = tables["wavelength"]
-    lines = ["| speed | σ range [N] | largest σ at | smallest σ at | σ at 20 m [N] | σ at 80 m "
-             "[N] | seed: σ at 80 m (its maximum) |", "|---|---|---|---|---|---|---|"]
+    lines = ["| speed | σ range [N] | largest σ at | smallest σ at | σ at 20 m [N] | "
+             "σ at 80 m [N] | seed: σ at 80 m (its maximum) |", "|---|---|---|---|---|---|---|"]
     for v in _values(rows, SPEED):
         sub = sorted(_sel(rows, {SPEED: v}), key=lambda r: r[WAVELENGTH])
         hi = max(sub, key=lambda r: r["std_N"])
@@ -458,8 +458,8 @@ def _slab_findings(study, tables, numbers):
             drops.append(a - b)
         a = _sigma(_sel(rows, {SPEED: v, SUPPORT: ballast}))
         b = _sigma(_sel(rows, {SPEED: v, SUPPORT: slab}))
-        lines.append(f"| {v:g} km/h | {a:.3f} | {b:.3f} | {a - b:+.3f} | "
-                     f"{', '.join(f'{d:+.3f}' for d in drops)} | "
+        lines.append(f"| {v:g} km/h | {a:.4f} | {b:.4f} | {a - b:+.4f} | "
+                     f"{', '.join(f'{d:+.4f}' for d in drops)} | "
                      f"{SEED_SLAB_DROP.get(v, float('nan')):+.2f} |")
     lines += ["", "A positive drop means a smaller σ on slab track. The slab parameters are "
               "our choice (the seed gives none; see seed-300-slab.yaml)."]
@@ -477,8 +477,9 @@ def _lower_frame_figures(study, tables, out):
         panels = [(f"{name}, 300 km/h, class 1, seed {seed0}",
                    [(_sel(rows, {key: val, SEED: seed0})[0]["point"], f"{name} = {val:g} {unit}")
                     for val in shown])]
+        fig_no = 25 if label == "c3" else 26
         figs.append(_histories(study, out, label, panels, f"lower_frame_{label}_histories.png",
-                               f"Lower-frame {name}: histories (seed Fig. {25 if label == 'c3' else 26}A-C)"))
+                               f"Lower-frame {name}: histories (seed Fig. {fig_no}A-C)"))
     fig, axes = _figure(1, 2, height=3.4)
     for j, (label, key, name, unit) in enumerate((("c3", C3, "C3", "N s/m"),
                                                   ("k3", K3, "K3", "N/m"))):
