@@ -87,12 +87,12 @@ def test_bench_sweep_render_gives_the_section():
             "cores": 2, "load_before": [0.1, 0.2, 0.3], "load_after": [1.0, 0.5, 0.4],
             "tables_identical": True, "speedup": 1.5,
             "runs": [{"workers": 1, "wall_s": 40.0, "ok": 4, "runs_per_min": 6.0,
-                      "mean_point_wall_s": 9.0},
+                      "mean_point_wall_s": 9.0, "cpu_share": 0.99, "load_after": [1.0]},
                      {"workers": 2, "wall_s": 26.7, "ok": 4, "runs_per_min": 9.0,
-                      "mean_point_wall_s": 12.0}]}
+                      "mean_point_wall_s": 12.0, "cpu_share": 0.98, "load_after": [2.0]}]}
     lines = bench_sweep.render(fake)
     assert lines[0] == "## Sweep throughput"
     text = "\n".join(lines)
-    assert "| 2 | 26.7 | 9.00 |" in text
+    assert "| 2 | 26.7 | 9.00 | 12.0 | 98 % | 2 | 4/4 |" in text
     assert "Speed-up 1.50 (target ≥ 1.6: not met)" in text
     assert "identical" in text

@@ -260,7 +260,7 @@ def run_point(point: Point, folder: str) -> dict:
 
     out = Path(folder)
     out.mkdir(parents=True, exist_ok=True)
-    wall0 = time.perf_counter()
+    wall0, cpu0 = time.perf_counter(), time.process_time()
     try:
         result = run(load_scenario(point.base, point.overrides))
         _write_outputs(out, result, _override_items(point.overrides))
@@ -268,13 +268,17 @@ def run_point(point: Point, folder: str) -> dict:
     except Exception as e:  # noqa: BLE001 -- one point's error must not stop the sweep
         status, message = "error", f"{type(e).__name__}: {e}"
         (out / "stats.json").unlink(missing_ok=True)
-    return _record(point, folder, status, message, time.perf_counter() - wall0)
+    return _record(point, folder, status, message, time.perf_counter() - wall0,
+                   time.process_time() - cpu0)
 
 
-def _record(point: Point, folder: str, status: str, message: str, wall: float) -> dict:
-    """Write and return the point's ``point.json``."""
+def _record(point: Point, folder: str, status: str, message: str, wall: float,
+            cpu: float = 0.0) -> dict:
+    """Write and return the point's ``point.json`` (``cpu_s`` well below ``wall_s`` means
+    the worker shared its core with other processes)."""
     record = dict(id=point.id, params=point.params, base=point.base,
                   overrides=point.overrides, status=status, message=message, wall_s=wall,
+                  cpu_s=cpu,
                   # the worker's BLAS thread limits, to show that each run had one thread
                   blas_threads={v: os.environ.get(v) for v in _BLAS_VARS})
     Path(folder).mkdir(parents=True, exist_ok=True)

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import io
+import json
 import os
 import platform
 import tempfile
@@ -52,7 +53,7 @@ def _load() -> list[float]:
 
 def measure(quick: bool) -> dict:
     """Time the grid on 1 and 2 workers; return the numbers ``render`` needs."""
-    from ..sweep import load_sweep, run_sweep
+    from ..sweep import POINT_FILE, POINTS_DIR, load_sweep, run_sweep
 
     n = 4 if quick else len(UPLIFTS)
     spec = {"name": "bench-sweep", "base": SCENARIO,
@@ -70,11 +71,16 @@ def measure(quick: bool) -> dict:
             t0 = time.perf_counter()
             rows = run_sweep(sweep, tmp, workers=workers, stream=io.StringIO())
             wall = time.perf_counter() - t0
+            # each run's CPU time over its wall time: below ~95 % it shared its core
+            shares = [json.loads((Path(tmp) / POINTS_DIR / p.folder / POINT_FILE).read_text())
+                      for p in sweep.points]
+            share = sum(r["cpu_s"] for r in shares) / sum(r["wall_s"] for r in shares)
         ok = sum(r["status"] == "ok" for r in rows)
         tables.append([{k: v for k, v in r.items() if k != "wall_s"} for r in rows])
         result["runs"].append({"workers": workers, "wall_s": wall, "ok": ok,
                                "runs_per_min": 60.0 * n / wall,
-                               "mean_point_wall_s": sum(r["wall_s"] for r in rows) / n})
+                               "mean_point_wall_s": sum(r["wall_s"] for r in rows) / n,
+                               "cpu_share": share, "load_after": _load()})
     result["load_after"] = _load()
     result["tables_identical"] = tables[0] == tables[1]
     one, two = result["runs"][0], result["runs"][-1]
@@ -93,15 +99,18 @@ def render(result: dict) -> list[str]:
              f". CPU: {r['cpu']}, {r['cores']} cores; load average (1, 5, 15 min) "
              f"{', '.join(f'{x:g}' for x in r['load_before'])} before and "
              f"{', '.join(f'{x:g}' for x in r['load_after'])} after.", "",
-             "| workers | sweep wall [s] | runs per minute | mean wall per run [s] | runs ok |",
-             "|---|---|---|---|---|"]
+             "| workers | sweep wall [s] | runs per minute | mean wall per run [s] | CPU / wall "
+             "of the runs | load after | runs ok |", "|---|---|---|---|---|---|---|"]
     for run in r["runs"]:
         lines.append(f"| {run['workers']} | {run['wall_s']:.1f} | {run['runs_per_min']:.2f} | "
-                     f"{run['mean_point_wall_s']:.1f} | {run['ok']}/{r['points']} |")
+                     f"{run['mean_point_wall_s']:.1f} | {100 * run['cpu_share']:.0f} % | "
+                     f"{run['load_after'][0]:g} | {run['ok']}/{r['points']} |")
     lines += ["", f"Speed-up {r['speedup']:.2f} (target ≥ {TARGET_SPEEDUP:g}: "
               f"{'met' if met else 'not met'}). The two tables are "
               f"{'identical' if r['tables_identical'] else 'NOT identical'} "
-              "(wall time excluded). The sweep wall time includes starting the workers."]
+              "(wall time excluded). The sweep wall time includes starting the workers; a "
+              "CPU / wall share well below 100 % means the runs shared their cores with other "
+              "processes, and the speed-up is then not the machine's."]
     return lines
 
 
