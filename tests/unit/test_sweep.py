@@ -96,3 +96,16 @@ def test_bench_sweep_render_gives_the_section():
     assert "| 2 | 26.7 | 9.00 | 12.0 | 98 % | 2 | 4/4 |" in text
     assert "Speed-up 1.50 (target ≥ 1.6: not met)" in text
     assert "identical" in text
+
+
+def test_study_file_with_a_bad_axis_names_the_sweep(tmp_path, capsys):
+    path = tmp_path / "my-study.yaml"
+    path.write_text("name: s\ntitle: t\nfigures_of_seed: none\ndescription: d\n"
+                    "shortening: none\nsweeps:\n  speeds:\n    name: s\n"
+                    f"    base: {SHORT_LINE}\n    grid:\n      contact.stiffness: [true]\n",
+                    encoding="utf-8")
+    assert cli.main(["study", str(path), "--out", str(tmp_path / "out")]) == cli.EXIT_USAGE
+    err = capsys.readouterr().err
+    assert f"{path}: sweeps.speeds: point 0 (contact.stiffness = True)" in err
+    assert "contact.stiffness: True: must be a number in N/m" in err
+    assert not (tmp_path / "out").exists()
