@@ -14,14 +14,16 @@ section "## Sweep throughput" (numbers as measured); :func:`main` prints it.
 
 from __future__ import annotations
 
-import argparse
 import io
 import json
 import os
 import platform
+import sys
 import tempfile
 import time
 from pathlib import Path
+
+from .sections import section_main
 
 TARGET_SPEEDUP = 1.6  # 2 workers against 1 on a 2-core machine
 SCENARIO = "en50318-2002-250"
@@ -115,11 +117,7 @@ def render(result: dict) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="bench_sweep", description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="4 shorter runs instead of 8")
-    args = parser.parse_args(argv)
-    print("\n".join(render(measure(args.quick))))
-    return 0
+    return section_main(sys.modules[__name__], argv)
 
 
 if __name__ == "__main__":

@@ -16,7 +16,8 @@ def load(name: str):
 
 def section_main(module, argv: list[str] | None = None) -> int:
     """The ``main`` of a section module: measure, print the section."""
-    name = module.__name__.rsplit(".", 1)[-1]
+    spec = getattr(module, "__spec__", None)  # run with -m, __name__ is "__main__"
+    name = (spec.name if spec is not None else module.__name__).rsplit(".", 1)[-1]
     parser = argparse.ArgumentParser(prog=f"python -m contact_coupler.reports.{name}",
                                      description=module.__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="a shorter, coarser version")
