@@ -16,8 +16,6 @@ import sys
 from contact_coupler.graph import partner
 from contact_coupler.graph.protocol import COMMIT, HEAD
 
-VEHICLE_FIELDS = 7  # car-body z, pitch, roof z, four wheel-rail forces
-
 
 class VehicleHandler:
     def __init__(self, s):

@@ -32,7 +32,6 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 ROLES = ("catenary", "vehicle_track")
-NODE_NAMES = {"catenary": "catenary", "vehicle_track": "vehicle_track", "coupler": "coupler"}
 
 # request kinds (catenary: IMPEDANCE, TRIAL, COMMIT, STOP; vehicle_track: HEAD, COMMIT, STOP)
 IMPEDANCE, TRIAL, COMMIT, STOP, HEAD, ERROR = 1, 2, 3, 4, 5, 9
