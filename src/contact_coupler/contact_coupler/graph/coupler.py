@@ -29,6 +29,8 @@ import numpy as np  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from std_msgs.msg import Float64MultiArray, String  # noqa: E402
 
+from vehicle_track_sim.vehicle_track_node import unflatten  # noqa: E402
+
 from .protocol import (COMMIT, ERROR, HEAD, IMPEDANCE, KIND_NAMES, READY_QOS, ROLES,  # noqa
                        STEP_QOS, STOP, TRIAL, layout_from_json, message, topic, unpack)
 
@@ -158,8 +160,8 @@ class RosTransport:
 
     def start(self):
         from ..simulation import Initial, head_offset
-        from vehicle_track_sim.vehicle_track_node import unflatten
         c, v = self.ready["catenary"], self.ready["vehicle_track"]
+        self.n_supports = len(c["layout"]["support_x"])
         self.head_offset = head_offset(self.s, c["z_wire0"], v["static_force"], v["head_z0"])
         return Initial(layout_from_json(c["layout"]), c["n_dof"], v["static_force"],
                        self.head_offset + v["head_z0"], c["z_wire0"],
@@ -184,17 +186,15 @@ class RosTransport:
         return float(z), float(c), float(fc)
 
     def commit(self, t_next: float, contact_force: float, geometry: bool):
-        from vehicle_track_sim.vehicle_track_node import unflatten
         k = self._step(t_next)
         self.commits += 1
         t_after = (k + 1) * self.dt  # exactly as the loop computes the next step's time
         self._send("catenary", k, COMMIT, (1.0 if geometry else 0.0,))
         self._send("vehicle_track", k, COMMIT, (t_next, contact_force, t_after))
         out = self._receive(ROLES, k, COMMIT)
-        n_sup = len(self.ready["catenary"]["layout"]["support_x"])
         cat = out["catenary"]
-        uplift = cat[:n_sup].copy()
-        nodes = cat[n_sup:].reshape(-1, 3).copy() if geometry else None
+        uplift = cat[:self.n_supports].copy()
+        nodes = cat[self.n_supports:].reshape(-1, 3).copy() if geometry else None
         veh = out["vehicle_track"]
         self._next_head = (t_after, veh[0], veh[1])
         if self.clock.get_subscription_count():  # a publish costs ~0.2 ms: only if heard
