@@ -161,6 +161,79 @@ def _newton(l0, l1, l2, L0, w, EA, F, k, tol, max_iter):
     return False
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _inv_sym3(a, b, c, d, e, f):
+    """The six distinct entries of G^-1 for the symmetric G = [[a, b, c], [b, d, e], [c, e, f]]."""
+    A, B, C = d * f - e * e, c * e - b * f, b * e - c * d
+    D, E, F_ = a * f - c * c, b * c - a * e, a * d - b * b
+    idet = 1.0 / (a * A + b * B + c * C)
+    return A * idet, B * idet, C * idet, D * idet, E * idet, F_ * idet
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _update(l0, l1, l2, L0, w, EA, F, k, lin, tol, max_iter):
+    """Forces of element k for the offsets (l0, l1, l2), into ``F[k]``. Returns 0 (one step
+    from the last evaluation), 1 (evaluated anew: ``lin[k]`` changed) or -1 (no convergence).
+
+    Laid out by element (``F``: (n, 3), ``lin``: (n, 12)): one element's numbers are adjacent
+    in memory. ``lin[k] = (Fp (3), lp (3), Kp (6))`` is the element's last exact evaluation:
+    forces ``Fp``, their offsets ``lp = l(Fp)`` and ``Kp = G(Fp)^-1`` (k00, k01, k02, k11, k12, k22).
+    First the Newton step from that point, ``F = Fp + Kp (l - lp)``, without evaluating the
+    element again; it is accepted by the rule of ``_newton`` (estimated error
+    ``|l - lp| |F - Fp| / H <= tol / 10``). In a time step most elements move so little that
+    this holds, and an element then costs a 3x3 product instead of the logarithm, square roots
+    and divisions of seed Eq. 1 and 3. Otherwise ``_newton``'s iteration runs from that step
+    (or, if the step would change the forces by more than half, from the warm start ``F[k]``),
+    and its last evaluation replaces ``lin[k]``."""
+    r0, r1, r2 = l0 - lin[k, 3], l1 - lin[k, 4], l2 - lin[k, 5]
+    d0 = lin[k, 6] * r0 + lin[k, 7] * r1 + lin[k, 8] * r2
+    d1 = lin[k, 7] * r0 + lin[k, 9] * r1 + lin[k, 10] * r2
+    d2 = lin[k, 8] * r0 + lin[k, 10] * r1 + lin[k, 11] * r2
+    F1, F2, F3 = lin[k, 0] + d0, lin[k, 1] + d1, lin[k, 2] + d2
+    rmax = max(abs(r0), abs(r1), abs(r2))
+    dd = d0 * d0 + d1 * d1 + d2 * d2
+    if rmax * rmax * dd <= 0.01 * tol * tol * (F1 * F1 + F2 * F2):
+        F[k, 0], F[k, 1], F[k, 2] = F1, F2, F3
+        return 0
+    # that step is still the better start for Newton (its error is of second order), unless
+    # it is a large one
+    if dd > 0.25 * (lin[k, 0] ** 2 + lin[k, 1] ** 2 + lin[k, 2] ** 2):
+        F1, F2, F3 = F[k, 0], F[k, 1], F[k, 2]
+    for _ in range(max_iter):
+        e = _element(F1, F2, F3, L0, w, EA)
+        K = _inv_sym3(e[3], e[4], e[5], e[6], e[7], e[8])
+        lin[k, 0], lin[k, 1], lin[k, 2], lin[k, 3], lin[k, 4], lin[k, 5] = (
+            F1, F2, F3, e[0], e[1], e[2])
+        for j in range(6):
+            lin[k, 6 + j] = K[j]
+        r0, r1, r2 = l0 - e[0], l1 - e[1], l2 - e[2]
+        rmax = max(abs(r0), abs(r1), abs(r2))
+        if rmax <= tol:
+            F[k, 0], F[k, 1], F[k, 2] = F1, F2, F3
+            return 1
+        d0 = K[0] * r0 + K[1] * r1 + K[2] * r2
+        d1 = K[1] * r0 + K[3] * r1 + K[4] * r2
+        d2 = K[2] * r0 + K[4] * r1 + K[5] * r2
+        FF = F1 * F1 + F2 * F2 + F3 * F3
+        dd = d0 * d0 + d1 * d1 + d2 * d2
+        s = min(1.0, 0.5 * np.sqrt(FF / dd)) if dd > 0.0 else 1.0
+        F1, F2, F3 = F1 + s * d0, F2 + s * d1, F3 + s * d2
+        if rmax * np.sqrt(dd / (F1 * F1 + F2 * F2)) <= 0.1 * tol:
+            F[k, 0], F[k, 1], F[k, 2] = F1, F2, F3
+            return 1
+    F[k, 0], F[k, 1], F[k, 2] = F1, F2, F3
+    return -1
+
+
+def linearisation(F, L0, w, EA):
+    """The ``lin`` table of ``_update`` (n, 12) for the element forces ``F`` (n, 3)."""
+    FT = np.ascontiguousarray(np.asarray(F, dtype=float).T)
+    l, G = _kernel(FT, L0, w, EA)
+    K = np.linalg.inv(_full(G))
+    return np.ascontiguousarray(np.vstack((FT, l, K[:, 0, 0], K[:, 0, 1], K[:, 0, 2],
+                                           K[:, 1, 1], K[:, 1, 2], K[:, 2, 2])).T)
+
+
 @njit(cache=True, error_model="numpy")
 def _solve_loop(l, L0, w, EA, F, tol, max_iter):
     for k in range(F.shape[1]):

@@ -42,7 +42,9 @@ import scipy.sparse.linalg as spla
 from scipy.linalg import lapack
 
 from . import cable
+from .banded import BandedCholesky, NotPositiveDefinite
 from .params import CatenaryParams
+from .timestep import newton, sync_rows
 
 GRAVITY = 9.81  # m/s^2
 # N: largest out-of-balance force at which a static solve has converged. Node coordinates of
@@ -57,6 +59,15 @@ DYNAMIC_TOL = 1e-2
 # m: a Newton increment this small means the iterate no longer moves (round-off floor)
 INCREMENT_FLOOR = 1e-13
 DYNAMIC_MAX_ITER = 25
+# slots for the Woodbury columns of slack droppers (a few per span go slack near the
+# pantograph; more than this many slack at once stops the run with a clear message)
+DROPPER_SLOTS = 256
+# m: half-width of the window around the contact point that Newton iterations may be confined
+# to once the residual outside it is within tolerance (timestep.py); the residual beyond 20 m
+# of the pantograph after the first increment is about the tolerance
+LOCAL_WINDOW = 25.0
+# window edges are rounded to this many nodes, so that the window's factor is reused for a while
+WINDOW_QUANTUM = 64
 
 
 class CatenaryDivergence(RuntimeError):
@@ -348,50 +359,29 @@ def _messenger(p: CatenaryParams, xb, yb, load, wm):
     return zm, Vs.ravel(), L0s.ravel()
 
 
-def _bending_matrix(X: np.ndarray, nodes: np.ndarray, EI: float, ndof: int) -> sp.csr_matrix:
-    """Rotation-free bending stiffness of one wire on its y and z DOFs.
+def _bending_stencils(X: np.ndarray, nodes: np.ndarray, EI: float):
+    """Rotation-free bending stiffness of one wire on its y and z DOFs, as stencils.
 
     Curvature at an interior node from second differences on the (uneven) x spacing,
-    kappa_i = 2 ((u_{i+1}-u_i)/h2 - (u_i-u_{i-1})/h1)/(h1+h2); energy (EI/2) sum kappa_i^2 (h1+h2)/2.
-    """
+    kappa_i = 2 ((u_{i+1}-u_i)/h2 - (u_i-u_{i-1})/h1)/(h1+h2); energy (EI/2) sum kappa_i^2 (h1+h2)/2,
+    so each stencil adds ``w c c^T`` on its three DOFs. Returns (DOFs (3, k), c (3, k), w (k,)),
+    the y stencils first."""
     if EI == 0.0 or nodes.size < 3:
-        return sp.csr_matrix((ndof, ndof))
+        return np.zeros((3, 0), np.int64), np.zeros((3, 0)), np.zeros(0)
     x = X[nodes, 0]
     h1, h2 = x[1:-1] - x[:-2], x[2:] - x[1:-1]
     s = h1 + h2
-    c = np.column_stack((2 / (h1 * s), -2 / (h1 * h2), 2 / (h2 * s)))  # stencil of kappa_i
-    wgt = EI * s / 2.0
-    trip = np.column_stack((nodes[:-2], nodes[1:-1], nodes[2:]))
-    rows, cols, vals = [], [], []
-    for d in (1, 2):
-        for a in range(3):
-            for b in range(3):
-                rows.append(3 * trip[:, a] + d)
-                cols.append(3 * trip[:, b] + d)
-                vals.append(wgt * c[:, a] * c[:, b])
-    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                         shape=(ndof, ndof))
+    c = np.vstack((2 / (h1 * s), -2 / (h1 * h2), 2 / (h2 * s)))  # stencil of kappa_i
+    trip = np.vstack((nodes[:-2], nodes[1:-1], nodes[2:]))
+    dofs = np.hstack([3 * trip + d for d in (1, 2)]).astype(np.int64)
+    return dofs, np.hstack((c, c)), np.tile(EI * s / 2.0, 2)
 
 
-class BandedCholesky:
-    """Factorisation of a symmetric positive definite banded matrix (LAPACK pbtrf/pbtrs).
-
-    The nodes are numbered in order of x, so the effective stiffness is banded; a banded
-    Cholesky solve is about three times faster here than a general sparse LU solve."""
-
-    def __init__(self, A: sp.spmatrix):
-        A = sp.triu(0.5 * (A + A.T)).tocoo()  # symmetric to round-off; keep the upper band
-        self.n = A.shape[0]
-        self.bw = int(np.max(A.col - A.row))
-        ab = np.zeros((self.bw + 1, self.n))
-        ab[self.bw + A.row - A.col, A.col] = A.data
-        self._c, info = lapack.dpbtrf(ab)
-        if info != 0:
-            raise CatenaryDivergence(f"effective stiffness is not positive definite (pbtrf {info})")
-
-    def solve(self, b: np.ndarray) -> np.ndarray:
-        x, info = lapack.dpbtrs(self._c, b)
-        return x
+def _stencil_matrix(dofs, c, w, ndof: int) -> sp.csr_matrix:
+    rows = np.concatenate([dofs[a] for a in range(3) for b in range(3)])
+    cols = np.concatenate([dofs[b] for a in range(3) for b in range(3)])
+    vals = np.concatenate([w * c[a] * c[b] for a in range(3) for b in range(3)])
+    return sp.csr_matrix((vals, (rows, cols)), shape=(ndof, ndof))
 
 
 class Catenary:
@@ -426,16 +416,20 @@ class Catenary:
             (np.concatenate((np.ones(3 * n_d), -np.ones(3 * n_d))),
              (np.concatenate((self._dT.ravel(), self._dB.ravel())), np.tile(cols, 2))),
             shape=(self.ndof, 3 * n_d))
-        Kb = (_bending_matrix(m.X, m.cw_nodes, params.contact_wire.EI, self.ndof)
-              + _bending_matrix(m.X, m.mw_nodes, params.messenger.EI, self.ndof))
-        spring_dof = 3 * m.spring_nodes + 2
+        st = [_bending_stencils(m.X, nodes, wire.EI) for nodes, wire in
+              ((m.cw_nodes, params.contact_wire), (m.mw_nodes, params.messenger))]
+        st = tuple(np.ascontiguousarray(np.concatenate([s[i] for s in st], axis=-1).T)
+                   for i in range(3))
+        spring_dof = (3 * m.spring_nodes + 2).astype(np.int64)
         # bending and support springs act linearly on the displacement from the static state
-        self._K_lin = (Kb + sp.coo_matrix((m.spring_k, (spring_dof, spring_dof)),
+        self._lin = st + (spring_dof, np.asarray(m.spring_k, float))
+        self._K_lin = (_stencil_matrix(*(s.T for s in st), self.ndof)
+                       + sp.coo_matrix((m.spring_k, (spring_dof, spring_dof)),
                                           shape=(self.ndof, self.ndof))).tocsr()
         self._f_const = m.f_const.ravel().copy()
         self._M = np.repeat(m.mass, 3)
         # static equilibrium of the discrete model (exact by construction; polished by Newton)
-        self._F_el = np.ascontiguousarray(m.cable_F.T)  # (3, n_el), see cable._kernel
+        self._F_el = np.ascontiguousarray(m.cable_F)  # (n_el, 3) element forces at node I
         self.x = self._x_static.copy()
         self.static_solve()
         self._x_static = self.x.copy()
@@ -443,13 +437,16 @@ class Catenary:
         K0 = self.tangent(self.x)
         self.K0 = K0
         a = params.rayleigh_alpha
-        self._C = (a * sp.diags(self._M) + params.rayleigh_beta * K0).tocsr()
+        C = (a * sp.diags(self._M) + params.rayleigh_beta * K0).tocsr()
         self.alpha = hht_alpha
         self.beta = (1.0 - hht_alpha) ** 2 / 4.0
         self.gamma = 0.5 - hht_alpha
         b, gm = self.beta, self.gamma
-        J = (sp.diags(self._M / (b * dt * dt)) + (1.0 + hht_alpha) * (gm / (b * dt) * self._C + K0))
-        self._lu = BandedCholesky(J.tocsr()[self.free][:, self.free])
+        J = (sp.diags(self._M / (b * dt * dt)) + (1.0 + hht_alpha) * (gm / (b * dt) * C + K0))
+        try:
+            self._lu = BandedCholesky(J.tocsr()[self.free][:, self.free])
+        except NotPositiveDefinite as e:
+            raise CatenaryDivergence(f"effective stiffness: {e}") from None
         # The cable forces must be ten times more accurate than the force tolerance: an offset
         # error e makes a force error (EA/L0) e along the stiff axial direction.
         self._cable_tol = min(cable.NEWTON_TOL,
@@ -457,8 +454,46 @@ class Catenary:
         self.force_tol = force_tol
         self._dof_pos = np.full(self.ndof, -1)
         self._dof_pos[self.free] = np.arange(self.free.size)
-        self._Z = {}  # dropper -> J0^-1 b_d (reduced), for the Woodbury correction
         self._compliance_cache = {}
+        # what the compiled time step needs (timestep.py): the static element tangents for the
+        # stiffness-proportional damping, the linear springs, the coefficients of the scheme
+        self._F_lin = cable.linearisation(self._F_el, m.cable_L0, m.cable_w, m.cable_EA)
+        self._flin = (self._F_lin.copy(), np.zeros(self._F_lin.shape[0], np.int64),
+                      np.zeros(self._F_lin.shape[0], np.int64), np.zeros(1, np.int64))
+        KF0, Kd0 = self._element_tangents(self.x)
+        sym = ([0, 0, 0, 1, 1, 2], [0, 1, 2, 1, 2, 2])
+        self._cab = (np.ascontiguousarray(np.vstack((self._iI, self._iJ)).T), m.cable_L0,
+                     m.cable_w, m.cable_EA, np.ascontiguousarray(KF0[:, sym[0], sym[1]]))
+        self._drop = (np.ascontiguousarray(np.vstack((self._dT, self._dB)).T), m.drop_L0,
+                      m.drop_EA, np.ascontiguousarray(Kd0[:, sym[0], sym[1]]))
+        moving = ~np.all(np.isin(self._lin[0], m.fixed), axis=1)  # stencils on held DOFs do nothing
+        self._lin = (np.ascontiguousarray(self._lin[0][moving]),
+                     np.ascontiguousarray(self._lin[1][moving]), self._lin[2][moving],
+                     self._lin[3], self._lin[4])
+        self._coef = (float(dt), float(b), float(gm), float(hht_alpha), float(a),
+                      float(params.rayleigh_beta), float(self._cable_tol))
+        self._dofs = (self.free.astype(np.int64), np.asarray(m.fixed, np.int64))
+        self._ctl = (float(force_tol), DYNAMIC_MAX_ITER, INCREMENT_FLOOR)
+        self._fac = (self._lu.L, self._lu.dinv)
+        nd = m.drop_top.size
+        bpos = np.stack([self._dof_pos[3 * m.drop_top + 2], self._dof_pos[3 * m.drop_bot + 2]], 1)
+        n_slots = min(nd, DROPPER_SLOTS)
+        # the columns J0^-1 b_d of slack droppers, kept in slots (timestep.newton)
+        self._wood = (np.full(nd, -1, np.int64), np.zeros((n_slots, self.free.size)),
+                      np.full(n_slots, -1, np.int64), np.zeros(1, np.int64),
+                      np.ascontiguousarray(bpos.astype(np.int64)),
+                      np.where(bpos >= 0, np.array([1.0, -1.0]), 0.0),
+                      m.drop_EA / m.drop_L0)
+        self._scratch = (np.empty(self.free.size), np.empty(nd, np.int64),
+                         np.empty(self.free.size), np.empty(self.ndof))
+        # how far (in node numbers) an element, dropper or stencil reaches: the margin of the
+        # residual's range around a local increment
+        st_nodes = self._lin[0] // 3
+        self._reach = int(max(np.max(np.abs(m.cable_J - m.cable_I)),
+                              np.max(np.abs(m.drop_bot - m.drop_top), initial=0),
+                              np.max(st_nodes.max(1) - st_nodes.min(1), initial=0)))
+        self._node_x = self.X_static[:, 0].copy()
+        self._window = None
         # committed dynamic state (displacement u = x - x_static)
         self.t = 0.0
         self.v = np.zeros(self.ndof)
@@ -468,17 +503,20 @@ class Catenary:
         self._cw_x = self.X_static[m.cw_nodes, 0]
         self._trial = None
         self.iterations = 0
+        self.local_iterations = 0  # of them, confined to the window around the pantograph
         self.dropper_forces = self.internal_forces(self.x)[2]
 
     # ----------------------------------------------------------------- forces and tangent
     def internal_forces(self, x: np.ndarray, F0=None, tol=cable.NEWTON_TOL):
         """Forces of cables (with their weight), droppers, bending and support springs on the
-        nodes, flat (ndof,) [N]. ``F0`` (3, n_el) warm-starts the cable forces; ``tol`` is the
-        accuracy of the cable end offsets [m]. Returns (f, F_el (3, n_el), dropper forces)."""
+        nodes, flat (ndof,) [N]. ``F0`` (n_el, 3) warm-starts the cable forces; ``tol`` is the
+        accuracy of the cable end offsets [m]. Returns (f, F_el (n_el, 3), dropper forces)."""
         m = self.mesh
         f = np.zeros(self.ndof)
         F = cable.nodal_forces_T(x, self._iI, self._iJ, m.cable_L0, m.cable_w, m.cable_EA,
-                                 (self._F_el if F0 is None else F0).copy(), f, tol=tol)
+                                 np.ascontiguousarray((self._F_el if F0 is None else F0).T),
+                                 f, tol=tol)
+        F = np.ascontiguousarray(F.T)
         d = x[self._dB] - x[self._dT]
         ld = np.sqrt(np.sum(d * d, axis=0))
         N = np.maximum(m.drop_EA * (ld - m.drop_L0) / m.drop_L0, 0.0)
@@ -486,17 +524,15 @@ class Catenary:
         f -= self._K_lin @ (x - self._x_static)
         return f, F, N
 
-    def tangent(self, x: np.ndarray) -> sp.csr_matrix:
-        """Tangent stiffness ``K = -d f_int / dX`` (sparse, all DOFs)."""
+    def _element_tangents(self, x: np.ndarray):
+        """The element tangents at ``x``: ``K_F`` of every cable element (n_el, 3, 3) and the
+        3x3 block ``Kd`` of every dropper (n_d, 3, 3), whose stiffness is [[Kd, -Kd], [-Kd, Kd]]
+        on (top, bottom)."""
         m = self.mesh
         X = x.reshape(-1, 3)
         l = X[m.cable_J] - X[m.cable_I]
-        F = cable.solve_forces(l, m.cable_L0, m.cable_w, m.cable_EA, self._F_el.T)
-        Ke = cable.element_stiffness(cable.tangent(F, m.cable_L0, m.cable_w, m.cable_EA))
-        dofs = np.hstack([3 * m.cable_I[:, None] + np.arange(3), 3 * m.cable_J[:, None] + np.arange(3)])
-        rows = np.repeat(dofs, 6, axis=1).ravel()
-        cols = np.tile(dofs, (1, 6)).ravel()
-        K = sp.coo_matrix((Ke.ravel(), (rows, cols)), shape=(self.ndof, self.ndof))
+        F = cable.solve_forces(l, m.cable_L0, m.cable_w, m.cable_EA, self._F_el)
+        KF = cable.tangent(F, m.cable_L0, m.cable_w, m.cable_EA)
         d = X[m.drop_bot] - X[m.drop_top]
         ld = np.linalg.norm(d, axis=1)
         nvec = d / ld[:, None]
@@ -505,6 +541,17 @@ class Catenary:
         k_ax = np.where(taut, m.drop_EA / m.drop_L0, 0.0)
         Kd = (k_ax - N / ld)[:, None, None] * nvec[:, :, None] * nvec[:, None, :] \
             + (N / ld)[:, None, None] * np.eye(3)
+        return KF, Kd
+
+    def tangent(self, x: np.ndarray) -> sp.csr_matrix:
+        """Tangent stiffness ``K = -d f_int / dX`` (sparse, all DOFs)."""
+        m = self.mesh
+        KF, Kd = self._element_tangents(x)
+        Ke = cable.element_stiffness(KF)
+        dofs = np.hstack([3 * m.cable_I[:, None] + np.arange(3), 3 * m.cable_J[:, None] + np.arange(3)])
+        rows = np.repeat(dofs, 6, axis=1).ravel()
+        cols = np.tile(dofs, (1, 6)).ravel()
+        K = sp.coo_matrix((Ke.ravel(), (rows, cols)), shape=(self.ndof, self.ndof))
         Kd6 = np.concatenate((np.concatenate((Kd, -Kd), axis=2),
                               np.concatenate((-Kd, Kd), axis=2)), axis=1)
         ddofs = np.hstack([3 * m.drop_top[:, None] + np.arange(3), 3 * m.drop_bot[:, None] + np.arange(3)])
@@ -550,32 +597,26 @@ class Catenary:
         s = (x_contact - xa) / (xb - xa)
         return self.mesh.cw_nodes[k], self.mesh.cw_nodes[k + 1], 1.0 - s, s
 
-    def _solve(self, r_free: np.ndarray, slack: np.ndarray, contact=None) -> np.ndarray:
-        """J^-1 r for J = J0 - (1+alpha) [sum over slack droppers of k_d b b^T - k_c c c^T]
-        by the Woodbury identity: the slack droppers lose their axial stiffness k_d, and a
-        contact given as ``(c, J0^-1 c, k_c)`` (reduced DOFs) adds the pantograph's."""
-        y = self._lu.solve(r_free)
-        if slack.size == 0 and contact is None:
-            return y
-        U, Z, s = [], [], []
-        for d in slack:
-            if d not in self._Z:
-                b = np.zeros(self.free.size)
-                for node, sgn in ((self.mesh.drop_top[d], 1.0), (self.mesh.drop_bot[d], -1.0)):
-                    pos = self._dof_pos[3 * node + 2]
-                    if pos >= 0:
-                        b[pos] = sgn
-                self._Z[d] = (b, self._lu.solve(b))
-            U.append(self._Z[d][0])
-            Z.append(self._Z[d][1])
-            s.append(self.mesh.drop_EA[d] / self.mesh.drop_L0[d])
-        if contact is not None:
-            U.append(contact[0])
-            Z.append(contact[1])
-            s.append(-contact[2])
-        U, Z = np.array(U).T, np.array(Z).T
-        S = np.diag(1.0 / ((1.0 + self.alpha) * np.array(s))) - U.T @ Z
-        return y + Z @ np.linalg.solve(S, U.T @ y)
+    def _local_window(self, x_contact: float):
+        """The window of local Newton iterations around ``x_contact`` (``timestep.newton``'s
+        ``window``): its factor, free positions [p, q) and the residual's range."""
+        q_n = WINDOW_QUANTUM
+        n0 = int(np.searchsorted(self._node_x, x_contact - LOCAL_WINDOW)) // q_n * q_n
+        n1 = min(-(-int(np.searchsorted(self._node_x, x_contact + LOCAL_WINDOW)) // q_n) * q_n,
+                 self.n_nodes)
+        if self._window is None or self._window[0] != (n0, n1):
+            free = self.free
+            p, q = int(np.searchsorted(free, 3 * n0)), int(np.searchsorted(free, 3 * n1))
+            if q - p > free.size // 2:  # a short line: the window would be most of it
+                self._window = ((n0, n1), (self._fac[0][:0], self._fac[1][:0], 0, 0, 0, 0, 0, 0))
+            else:
+                f = self._lu.block(p, q)
+                lo = 3 * max(0, n0 - self._reach)
+                hi = 3 * min(self.n_nodes, n1 + self._reach)
+                self._window = ((n0, n1), (f.L, f.dinv, p, q, lo, hi,
+                                           int(np.searchsorted(free, lo)),
+                                           int(np.searchsorted(free, hi))))
+        return self._window[1]
 
     def _unit_responses(self, a: int, b: int):
         """J0^-1 e_z at the two contact nodes (reduced DOFs), cached for the current element."""
@@ -608,73 +649,66 @@ class Catenary:
         pantograph head stands at z0 + c fc (its trial height at zero force and its
         compliance) and presses with fc = Ks max(z0 + c fc - z_wire, 0) (seed Eq. 18), so one
         trial returns a contact force consistent with both subsystems; it is then in
-        ``self.contact_force`` (``contact_force`` is ignored)."""
-        dt, al, b, gm = self.dt, self.alpha, self.beta, self.gamma
+        ``self.contact_force`` (``contact_force`` is ignored).
+
+        Newton iterations on the exact residual (``residual.py``) with the static effective
+        stiffness, corrected by Woodbury for the slack droppers and the contact."""
+        dt, b = self.dt, self.beta
         a_n, v_n = self.a, self.v
-        u_n = self.x - self._x_static
         ca, cb, Na, Nb = self.contact_element(x_contact)
-        ia, ib = self._dof_pos[3 * ca + 2], self._dof_pos[3 * cb + 2]
+        za, zb = 3 * ca + 2, 3 * cb + 2
+        ia, ib = self._dof_pos[za], self._dof_pos[zb]
         ua, ub = self._unit_responses(ca, cb)
+        z0, k_c = 0.0, 0.0
+        cpos, cwgt = np.array([k for k in (ia, ib) if k >= 0], np.int64), \
+            np.array([w for k, w in ((ia, Na), (ib, Nb)) if k >= 0])
+        cZ = Na * ua + Nb * ub
         if impedance is not None:
             z0, c_head, Ks = impedance
             k_c = Ks / (1.0 - Ks * c_head)  # contact and head springs in series
-            cvec = np.zeros(self.free.size)
-            if ia >= 0:
-                cvec[ia] += Na
-            if ib >= 0:
-                cvec[ib] += Nb
-            contact = (cvec, Na * ua + Nb * ub, k_c)
-        f_const = self._f_const
         if self._trial is not None and self._trial["t"] == t_next:
             # a repeated trial of this step (coupling iteration): start from the last trial
             # moved by the linear response to the change of contact force
             x = self._trial["x"].copy()
             if impedance is None:
-                x[self.free] += (contact_force - self._trial["fc"]) * (Na * ua + Nb * ub)
-            F0 = self._trial["F"]
+                x[self.free] += (contact_force - self._trial["fc"]) * cZ
+            F = self._trial["F"].copy()
         else:
             # predictor: the acceleration extrapolated linearly from the last two steps
             a_p = 2.0 * a_n - self._a_prev
             x = self.x + dt * v_n + dt * dt * ((0.5 - b) * a_n + b * a_p)
-            F0 = self._F_el
-        f_ext = f_const.copy()
-        fc = contact_force
-        free = self.free
-        for it in range(DYNAMIC_MAX_ITER):
-            u = x - self._x_static
-            a = (u - u_n - dt * v_n) / (b * dt * dt) - (0.5 / b - 1.0) * a_n
-            v = v_n + dt * ((1.0 - gm) * a_n + gm * a)
-            f, F, N = self.internal_forces(x, F0, tol=self._cable_tol)
-            F0 = F
-            if impedance is not None:
-                z = Na * x[3 * ca + 2] + Nb * x[3 * cb + 2]
-                fc = max(k_c * (z0 - z), 0.0)
-            f_ext[3 * ca + 2] = f_const[3 * ca + 2] + fc * Na
-            f_ext[3 * cb + 2] = f_const[3 * cb + 2] + fc * Nb
-            r_new = self._C @ v - f - f_ext
-            R = (self._M * a + (1.0 + al) * r_new - al * self._r_old)[free]
-            res = float(np.max(np.abs(R)))
-            if res <= self.force_tol:
-                break
-            slack = np.flatnonzero(N <= 0.0)
-            in_contact = impedance is not None and fc > 0.0
-            dx = self._solve(-R, slack, contact if in_contact else None)
-            if not np.all(np.isfinite(dx)):
-                raise CatenaryDivergence(f"t = {t_next:.4f} s: non-finite Newton increment")
-            x[free] += dx
-            if np.max(np.abs(dx)) < INCREMENT_FLOOR:
-                u = x - self._x_static
-                a = (u - u_n - dt * v_n) / (b * dt * dt) - (0.5 / b - 1.0) * a_n
-                v = v_n + dt * ((1.0 - gm) * a_n + gm * a)
-                break
-        else:
+            F = self._F_el.copy()
+            sync_rows(self._flin[0], self._F_lin, *self._flin[1:])  # undo an uncommitted trial
+        n = self.ndof
+        a, v, r = np.zeros(n), np.zeros(n), np.empty(n)
+        R, slack, y, wl = self._scratch
+        N = np.empty(self.mesh.drop_top.size)
+        state = (self._x_static, self.x - self._x_static, v_n, a_n, self._r_old, self._M,
+                 self._f_const)
+        status, it, local, res, fc, ns, element = newton(
+            x, state, (a, v, r, wl), self._cab, self._drop, self._lin, self._coef,
+            (za, zb, Na, Nb, float(contact_force), impedance is not None, z0, k_c),
+            self._dofs, F, self._flin, (R, N, slack, y),
+            self._wood + (cpos, cwgt, cZ, -k_c), self._fac, self._local_window(x_contact),
+            self._ctl)
+        if status == 3:
+            raise cable.CableConvergenceError(
+                f"t = {t_next:.4f} s: the forces of cable element {element} did not converge")
+        if status == 1:
+            raise CatenaryDivergence(f"t = {t_next:.4f} s: non-finite Newton increment")
+        if status == 2:
             raise CatenaryDivergence(
                 f"t = {t_next:.4f} s: Newton did not converge in {DYNAMIC_MAX_ITER} iterations "
-                f"(out-of-balance {res:.3e} N, {slack.size} slack droppers)")
+                f"(out-of-balance {res:.3e} N, {ns} slack droppers)")
+        if status == 4:
+            raise CatenaryDivergence(
+                f"t = {t_next:.4f} s: {ns} droppers slack at once, more than the "
+                f"{DROPPER_SLOTS} the solver keeps columns for")
         self.contact_force = fc
-        self._trial = dict(t=t_next, x=x, v=v, a=a, F=F, N=N, r=r_new, fc=fc)
-        self.iterations = it + 1
-        z = Na * x[3 * ca + 2] + Nb * x[3 * cb + 2]
+        self._trial = dict(t=t_next, x=x, v=v, a=a, F=F, N=N, r=r, fc=fc)
+        self.iterations = it
+        self.local_iterations = local
+        z = Na * x[za] + Nb * x[zb]
         return z, self.compliance(x_contact)
 
     def commit(self) -> None:
@@ -683,16 +717,22 @@ class Catenary:
         self.t, self.x, self.v, self.a = tr["t"], tr["x"], tr["v"], tr["a"]
         self._F_el, self._r_old = tr["F"], tr["r"]
         self.dropper_forces = tr["N"]
+        sync_rows(self._F_lin, self._flin[0], *self._flin[1:])  # the trial's evaluations
         self._trial = None
 
     def checkpoint(self) -> dict:
         return dict(t=self.t, x=self.x.copy(), v=self.v.copy(), a=self.a.copy(),
-                    a_prev=self._a_prev.copy(), F=self._F_el.copy(), r=self._r_old.copy())
+                    a_prev=self._a_prev.copy(), F=self._F_el.copy(), r=self._r_old.copy(),
+                    F_lin=self._F_lin.copy())
 
     def restore(self, state: dict) -> None:
         self.t, self.x, self.v, self.a = state["t"], state["x"].copy(), state["v"].copy(), \
             state["a"].copy()
         self._F_el, self._r_old = state["F"].copy(), state["r"].copy()
+        self._F_lin = state["F_lin"].copy()
+        self._flin[0][:] = self._F_lin
+        self._flin[1][:] = 0
+        self._flin[3][0] = 0
         self._a_prev = state["a_prev"].copy()
         self._trial = None
 

@@ -1,0 +1,364 @@
+"""One time step of the line, compiled: residual, Newton iterations, Woodbury corrections.
+
+The out-of-balance force (seed Eq. 7, Section 3 steps 6-3 to 6-5).
+
+For a trial position ``x`` of step n -> n+1 (HHT-alpha with Newmark's ``beta``, ``gamma``;
+``u = x - x_static``)::
+
+    a = (u - u_n - dt v_n)/(beta dt^2) - (1/(2 beta) - 1) a_n
+    v = v_n + dt ((1 - gamma) a_n + gamma a)
+    r = C v - f_int(x) - f_ext,        C = alpha_R M + beta_R K0
+    R = M a + (1 + alpha) r - alpha r_n          (on the free DOFs)
+
+``f_int`` holds the exact cable element forces (``cable._update``: seed Eq. 1 solved to the
+offset tolerance, by one Newton step from the element's last exact evaluation where that is
+accurate enough, by Newton's iteration otherwise), the tension-only droppers
+``N = EA (l - L0)/L0 if l > L0 else 0`` and the linear bending and support springs
+``-K_lin u``. ``K0`` is the tangent at the static state, so the damping force ``beta_R K0 v`` is
+summed element by element from the static element tangents (``K_F`` of each cable element, the
+dropper's 3x3 block) and ``K_lin`` (bending stencils ``w c c^T`` and support springs): the same
+matrix as the assembled ``K0``, without the sparse product. The contact force ``fc`` enters
+``f_ext`` at the two contact-wire nodes around the contact point, shared by the linear weights
+``Na``, ``Nb``; in an impedance trial it is the contact law itself,
+``fc = max(k_c (z0 - z_wire), 0)`` (seed Eq. 18 with the pantograph head's compliance folded
+into ``k_c``).
+
+``residual`` is one pass over the elements and two over the free DOFs, with no temporary
+arrays. Every table is laid out by element (one row an element), which keeps an element's
+numbers in one or two cache lines.
+
+``residual`` evaluates the whole line, or only the nodes of a range: then every element,
+dropper and stencil that touches the range is evaluated, and only the range's DOFs are
+written; the rest of ``R`` keeps its last values, which stay exact as long as nothing outside
+the range moved.
+
+``newton`` iterates on it (seed Section 3, steps 6-6 to 6-9): ``dx = -J^-1 R`` with
+``J = J0 - (1 + alpha) [sum over slack droppers of k_d b b^T - k_c c c^T]``, ``J0`` the
+effective stiffness at the static state (factorised once, ``banded.py``), the slack droppers'
+lost axial stiffness and the contact's by the Woodbury identity
+``J^-1 r = y + Z S^-1 U^T y`` with ``y = J0^-1 r``, ``Z = J0^-1 U`` and
+``S = diag(1 / ((1 + alpha) s)) - U^T Z``. The columns ``J0^-1 b_d`` of the slack droppers are
+kept in a table of slots (computed when a dropper first goes slack, one solve each).
+
+Local iterations. After the first global correction the out-of-balance force is left, to
+within the tolerance, only near the pantograph (the line's response to a force decays within
+a few metres: the inertia ``M / (beta dt^2)`` dominates the wires' transverse stiffness, and
+the axial one spreads a force over a few elements). When the largest residual outside a window
+of the line around the contact point is within the tolerance, the next Newton increment is
+solved on the window alone (``J0``'s block on the window, factorised once per window; the
+Woodbury columns restricted to it; ``dx = 0`` outside) and the residual is evaluated again on
+the window and the margin its elements reach. Nothing outside has moved, so the residual there
+is still the exactly evaluated one, and the convergence test stays the test of the whole line:
+the window changes how the iterate gets there, not what it converges to. Otherwise, or after
+``LOCAL_MAX`` local iterations without convergence, the increment is global.
+
+The cable forces' evaluations (``Flin``) are a trial's working copy: ``newton`` records in
+``log`` every element it evaluated anew, so that the caller can take those rows into the
+committed table on commit, or put them back before a fresh trial (``sync_rows``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .banded import _solve_rows
+from .cable import _update
+
+LOCAL_MAX = 8  # local iterations before a global one is tried again
+
+
+@njit(cache=True, error_model="numpy")
+def residual(x, state, out, cab, drop, lin, coef, contact, dofs, F, flin, R, N, rng):
+    """Fill ``R`` (free DOFs), ``N`` (dropper forces) and ``out = (a, v, r, w)`` for the trial
+    position ``x`` on the DOF range ``rng = (lo, hi, k_lo, k_hi)``: full DOFs [lo, hi) of whole
+    nodes, free positions [k_lo, k_hi) of the free DOFs inside it. ``F`` (n_el, 3) is the cable
+    forces' warm start, updated in place; ``flin = (Flin, mark, log, n_log)``: their last exact
+    evaluations (n_el, 12) (``cable._update``) and the log of the rows changed (``mark`` (n_el,)
+    is 1 for a logged row, ``n_log`` (1,) the log's length); ``dofs = (free, fixed)``.
+
+    ``state = (x_static, u_n, v_n, a_n, r_n, M, f_const)``; ``cab = (IJ, L0, w, EA, KF0)``
+    with ``IJ`` (n_el, 6) the DOFs of node I then J and ``KF0`` (n_el, 6) the static element
+    tangents (k00, k01, k02, k11, k12, k22); ``drop = (TB, L0, EA, Kd0)`` alike (top, bottom);
+    ``lin = (stencil DOFs (k, 3), c (k, 3), w (k,), spring DOFs, spring k)``,
+    ``K_lin = sum w c c^T + diag(k)``;
+    ``coef = (dt, beta, gamma, alpha, rayleigh_alpha, rayleigh_beta, cable_tol)``;
+    ``contact = (za, zb, Na, Nb, fc, impedance, z0, k_c)`` with ``za``, ``zb`` the z DOFs.
+    ``a`` and ``v`` must be 0 on the fixed DOFs (they never move); ``w`` is scratch.
+
+    Returns (largest |R| in the range [N], contact force [N], the first cable element whose
+    forces did not converge or -1)."""
+    xs, un, vn, an, rn, M, fconst = state
+    a, v, r, wl = out
+    free, fixed = dofs
+    Flin, mark, log, n_log = flin
+    IJ, L0, w, EA, KF0 = cab
+    TB, dL0, dEA, Kd0 = drop
+    st_dof, st_c, st_w, sp_dof, sp_k = lin
+    dt, beta, gamma, alpha, ray_a, ray_b, ctol = coef
+    za, zb, Na, Nb, fc, impedance, z0, kc = contact
+    lo, hi, k_lo, k_hi = rng
+    c1 = 1.0 / (beta * dt * dt)
+    c2 = 0.5 / beta - 1.0
+    for k in range(k_lo, k_hi):  # r = alpha_R M v - f_ext, completed below
+        i = free[k]
+        ai = (x[i] - xs[i] - un[i] - dt * vn[i]) * c1 - c2 * an[i]
+        a[i] = ai
+        v[i] = vn[i] + dt * ((1.0 - gamma) * an[i] + gamma * ai)
+        r[i] = ray_a * M[i] * v[i] - fconst[i]
+        wl[i] = x[i] - xs[i] + ray_b * v[i]  # what K_lin acts on
+    for k in range(fixed.size):
+        i = fixed[k]
+        if lo <= i < hi:
+            r[i] = -fconst[i]
+            wl[i] = 0.0
+    failed = -1
+    for k in range(L0.size):
+        p0, p1, p2, q0, q1, q2 = IJ[k, 0], IJ[k, 1], IJ[k, 2], IJ[k, 3], IJ[k, 4], IJ[k, 5]
+        inp, inq = lo <= p0 < hi, lo <= q0 < hi
+        if not (inp or inq):
+            continue
+        code = _update(x[q0] - x[p0], x[q1] - x[p1], x[q2] - x[p2], L0[k], w[k], EA[k], F, k,
+                       Flin, ctol, 50)
+        if code == 1 and mark[k] == 0:
+            mark[k] = 1
+            log[n_log[0]] = k
+            n_log[0] += 1
+        elif code < 0 and failed < 0:
+            failed = k
+        # node I feels -F and node J F - (0, 0, w L0); the element stiffness is
+        # [[-K_F, K_F], [K_F, -K_F]], so (K v)_I = K_F (v_J - v_I) = -(K v)_J
+        d0, d1, d2 = v[q0] - v[p0], v[q1] - v[p1], v[q2] - v[p2]
+        g0 = F[k, 0] + ray_b * (KF0[k, 0] * d0 + KF0[k, 1] * d1 + KF0[k, 2] * d2)
+        g1 = F[k, 1] + ray_b * (KF0[k, 1] * d0 + KF0[k, 3] * d1 + KF0[k, 4] * d2)
+        g2 = F[k, 2] + ray_b * (KF0[k, 2] * d0 + KF0[k, 4] * d1 + KF0[k, 5] * d2)
+        if inp:
+            r[p0] += g0
+            r[p1] += g1
+            r[p2] += g2
+        if inq:
+            r[q0] -= g0
+            r[q1] -= g1
+            r[q2] -= g2 - w[k] * L0[k]
+    for k in range(dL0.size):
+        t0, t1, t2, b0, b1, b2 = TB[k, 0], TB[k, 1], TB[k, 2], TB[k, 3], TB[k, 4], TB[k, 5]
+        inp, inq = lo <= t0 < hi, lo <= b0 < hi
+        if not (inp or inq):
+            continue
+        e0, e1, e2 = x[b0] - x[t0], x[b1] - x[t1], x[b2] - x[t2]
+        ld = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+        Nk = max(dEA[k] * (ld - dL0[k]) / dL0[k], 0.0)
+        N[k] = Nk
+        s = Nk / ld  # the top node is pulled down towards the bottom, the bottom up
+        d0, d1, d2 = v[t0] - v[b0], v[t1] - v[b1], v[t2] - v[b2]
+        g0 = ray_b * (Kd0[k, 0] * d0 + Kd0[k, 1] * d1 + Kd0[k, 2] * d2) - s * e0
+        g1 = ray_b * (Kd0[k, 1] * d0 + Kd0[k, 3] * d1 + Kd0[k, 4] * d2) - s * e1
+        g2 = ray_b * (Kd0[k, 2] * d0 + Kd0[k, 4] * d1 + Kd0[k, 5] * d2) - s * e2
+        if inp:
+            r[t0] += g0
+            r[t1] += g1
+            r[t2] += g2
+        if inq:
+            r[b0] -= g0
+            r[b1] -= g1
+            r[b2] -= g2
+    # K_lin (u + beta_R v): the bending stencils' and support springs' force and damping
+    for k in range(st_w.size):
+        p0, p1, p2 = st_dof[k, 0], st_dof[k, 1], st_dof[k, 2]
+        in0, in1, in2 = lo <= p0 < hi, lo <= p1 < hi, lo <= p2 < hi
+        if not (in0 or in1 or in2):
+            continue
+        c0, c1_, c2_ = st_c[k, 0], st_c[k, 1], st_c[k, 2]
+        s = st_w[k] * (c0 * wl[p0] + c1_ * wl[p1] + c2_ * wl[p2])
+        if in0:
+            r[p0] += s * c0
+        if in1:
+            r[p1] += s * c1_
+        if in2:
+            r[p2] += s * c2_
+    for k in range(sp_k.size):
+        p0 = sp_dof[k]
+        if lo <= p0 < hi:
+            r[p0] += sp_k[k] * wl[p0]
+    if impedance:
+        fc = max(kc * (z0 - (Na * x[za] + Nb * x[zb])), 0.0)
+    if lo <= za < hi:
+        r[za] -= fc * Na
+    if lo <= zb < hi:
+        r[zb] -= fc * Nb
+    res = 0.0
+    for k in range(k_lo, k_hi):
+        i = free[k]
+        Ri = M[i] * a[i] + (1.0 + alpha) * r[i] - alpha * rn[i]
+        R[k] = Ri
+        res = max(res, abs(Ri))
+    return res, fc, failed
+
+
+@njit(cache=True)
+def sync_rows(dst, src, mark, log, n_log):
+    """Copy the logged rows of ``src`` into ``dst`` and clear the log."""
+    for j in range(n_log[0]):
+        k = log[j]
+        for c in range(dst.shape[1]):
+            dst[k, c] = src[k, c]
+        mark[k] = 0
+    n_log[0] = 0
+
+
+@njit(cache=True)
+def _new_column(wood, d, fac):
+    """A slot for the column ``J0^-1 b_d`` of slack dropper d (which has none), computed."""
+    slot_of, slots, owner, next_slot, bpos, bwgt = wood[:6]
+    S = slots.shape[0]
+    # round robin over the slots, passing over those of droppers slack now (marked -2 - slot)
+    for _ in range(S):
+        s = next_slot[0] % S
+        next_slot[0] += 1
+        if owner[s] < 0 or slot_of[owner[s]] != -2 - s:
+            break
+    if owner[s] >= 0:
+        slot_of[owner[s]] = -1
+    col = slots[s]
+    col[:] = 0.0
+    for j in range(2):
+        if bpos[d, j] >= 0:
+            col[bpos[d, j]] = bwgt[d, j]
+    _solve_rows(fac[0], fac[1], col, col)
+    owner[s] = d
+    return s
+
+
+@njit(cache=True)
+def _woodbury(y, p, q, slack, ns, with_contact, wood, fac, alpha):
+    """Correct ``y = J0^-1 r`` on the free positions [p, q) (``y`` holds them from index 0)
+    into ``J^-1 r`` for the slack droppers and the contact; terms with no DOF in [p, q) are
+    left out. Returns False if there are more slack droppers than slots."""
+    slot_of, slots, owner, next_slot, bpos, bwgt, kd, cpos, cwgt, cZ, c_s = wood
+    m = ns + (1 if with_contact else 0)
+    if m == 0:
+        return True
+    if ns >= slots.shape[0]:
+        return False
+    cols = np.empty(m, dtype=np.int64)
+    for j in range(ns):  # mark the slots in use now: they must not be evicted
+        if slot_of[slack[j]] >= 0:
+            slot_of[slack[j]] = -2 - slot_of[slack[j]]
+    for j in range(ns):
+        d = slack[j]
+        cols[j] = -2 - slot_of[d] if slot_of[d] <= -2 else _new_column(wood, d, fac)
+        slot_of[d] = -2 - cols[j]
+    for j in range(ns):
+        slot_of[slack[j]] = cols[j]
+    S = np.zeros((m, m))
+    Uy = np.zeros(m)
+    for i in range(m):
+        if i < ns:
+            pos, wgt = bpos[slack[i]], bwgt[slack[i]]
+            S[i, i] = 1.0 / ((1.0 + alpha) * kd[slack[i]])
+        else:
+            pos, wgt = cpos, cwgt
+            S[i, i] = 1.0 / ((1.0 + alpha) * c_s)
+        inside = False
+        for e in range(pos.size):
+            g = pos[e]
+            if p <= g < q:
+                inside = True
+                Uy[i] += wgt[e] * y[g - p]
+                for j in range(m):
+                    Zj = slots[cols[j]] if j < ns else cZ
+                    S[i, j] -= wgt[e] * Zj[g]
+        if not inside:  # no DOF in the range: the term is the identity
+            S[i, :] = 0.0
+            S[i, i] = 1.0
+    gam = np.linalg.solve(S, Uy)
+    for j in range(m):
+        Zj = slots[cols[j]] if j < ns else cZ
+        gj = gam[j]
+        for k in range(p, q):
+            y[k - p] += gj * Zj[k]
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def newton(x, state, out, cab, drop, lin, coef, contact, dofs, F, flin, work, wood, fac,
+           window, ctl):
+    """Newton iterations of one trial from ``x`` (updated in place) until the largest
+    out-of-balance force is at most ``ctl = (force_tol, max_iter, increment_floor)``.
+
+    ``work = (R, N, slack, y)``; ``wood = (slot_of, slots, owner, next_slot, bpos, bwgt, k_d,
+    cpos, cwgt, cZ, c_s)``: the slot table of the dropper columns, each dropper's two z DOF
+    positions (-1: none) and weights and axial stiffness, and the contact's positions,
+    weights, column ``J0^-1 c`` and ``-k_c`` (``c_s = 0``: no contact term); ``fac = (L, dinv)``;
+    ``window = (L, dinv, p, q, lo, hi, k_lo, k_hi)``: the factor of ``J0``'s block on the free
+    positions [p, q) and the range that the residual is evaluated on after a local increment
+    (``residual``'s ``rng``); ``p = q`` for none.
+
+    Returns (status, iterations, local iterations, largest |R|, contact force, slack
+    droppers, element): status 0 converged, 1 a non-finite increment, 2 no convergence,
+    3 a cable element failed (``element``), 4 more slack droppers than slots."""
+    R, N, slack, y = work
+    force_tol, max_iter, floor = ctl
+    alpha = coef[3]
+    free = dofs[0]
+    nf = free.size
+    Lw, dw, p, q = window[0], window[1], window[2], window[3]
+    rng = (0, x.size, 0, nf)
+    res, fc, ns, n_local, run = 0.0, 0.0, 0, 0, 0
+    for it in range(max_iter):
+        _, fc, failed = residual(x, state, out, cab, drop, lin, coef, contact, dofs, F, flin,
+                                 R, N, rng)
+        if failed >= 0:
+            return 3, it + 1, n_local, res, fc, ns, failed
+        res, res_out = 0.0, 0.0
+        for k in range(nf):
+            ak = abs(R[k])
+            res = max(res, ak)
+            if k < p or k >= q:
+                res_out = max(res_out, ak)
+        ns = 0
+        for d in range(N.size):
+            if N[d] <= 0.0:
+                slack[ns] = d
+                ns += 1
+        if res <= force_tol:
+            return 0, it + 1, n_local, res, fc, ns, -1
+        with_contact = wood[10] != 0.0 and fc > 0.0
+        if q > p and res_out <= force_tol and run < LOCAL_MAX:
+            lo_k, hi_k = p, q
+            yv = y[p:q]
+            for k in range(p, q):
+                yv[k - p] = -R[k]
+            _solve_rows(Lw, dw, yv, yv)
+            rng = (window[4], window[5], window[6], window[7])
+            n_local += 1
+            run += 1
+        else:
+            lo_k, hi_k = 0, nf
+            yv = y
+            for k in range(nf):
+                y[k] = -R[k]
+            _solve_rows(fac[0], fac[1], y, y)
+            rng = (0, x.size, 0, nf)
+            run = 0
+        if not _woodbury(yv, lo_k, hi_k, slack, ns, with_contact, wood, fac, alpha):
+            return 4, it + 1, n_local, res, fc, ns, -1
+        big = 0.0
+        for k in range(hi_k - lo_k):
+            big = max(big, abs(yv[k]))
+        if not np.isfinite(big):
+            return 1, it + 1, n_local, res, fc, ns, -1
+        for k in range(lo_k, hi_k):
+            x[free[k]] += yv[k - lo_k]
+        if big < floor:
+            # the iterate no longer moves: its accelerations and velocities, as accepted
+            xs, un, vn, an = state[0], state[1], state[2], state[3]
+            a, v = out[0], out[1]
+            dt, beta, gamma = coef[0], coef[1], coef[2]
+            for k in range(lo_k, hi_k):
+                i = free[k]
+                a[i] = (x[i] - xs[i] - un[i] - dt * vn[i]) / (beta * dt * dt) \
+                    - (0.5 / beta - 1.0) * an[i]
+                v[i] = vn[i] + dt * ((1.0 - gamma) * an[i] + gamma * a[i])
+            return 0, it + 1, n_local, res, fc, ns, -1
+    return 2, max_iter, n_local, res, fc, ns, -1
