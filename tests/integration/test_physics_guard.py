@@ -85,9 +85,11 @@ def en300(tmp_path_factory):
     s = load_scenario(NAME, parse_overrides(SHORT))
     link = build(s)
     probe = _PantographProbe(link.veh_end.pantograph)
-    assert run_and_report(s, out, SHORT, quiet=True, link=link, observers=[probe]) == 0
+    # the exit status is checked by the statistics' test; the others judge whatever the run
+    # recorded, so that each says in its own terms what went wrong
+    status = run_and_report(s, out, SHORT, quiet=True, link=link, observers=[probe])
     return SimpleNamespace(
-        s=s, result=probe.result, u=np.array(probe.u), v=np.array(probe.v),
+        s=s, status=status, result=probe.result, u=np.array(probe.u), v=np.array(probe.v),
         stats=json.loads((out / "stats.json").read_text(encoding="utf-8")),
         ts=np.genfromtxt(out / "timeseries.csv", delimiter=",", names=True))
 
@@ -97,7 +99,9 @@ def _window(s, t, x):
     first span (the start from the static state) and its last (the run onto the anchored end).
     Its ends lie on supports, where a span-periodic response repeats itself."""
     L = s.catenary.span_length
-    i = np.flatnonzero((x >= L - 1e-9) & (x <= (s.catenary.n_spans - 1) * L + 1e-9))
+    last = (s.catenary.n_spans - 1) * L
+    assert x[-1] >= last, f"the run stopped at x = {x[-1]:.2f} m, before the window's end"
+    i = np.flatnonzero((x >= L - 1e-9) & (x <= last + 1e-9))
     return i[0], i[-1], t[i[-1]] - t[i[0]]
 
 
@@ -157,7 +161,9 @@ def test_pulse_travels_at_the_wave_speed_and_reflects_inverted_at_the_anchor():
     nodes = cat.mesh.cw_nodes[[int(np.argmin(np.abs(x_cw - x))) for x in stations]]
     np.testing.assert_allclose(cat.X_static[nodes, 0], stations, atol=1e-5)
     cat.start(0.0, xs)
-    n = int(round(0.8 / dt))  # until the reflection has passed the farthest station
+    # 1 s: the reflection has passed the farthest station (0.76 s), the far end's echo (150 m
+    # or more, 1.23 s) has not come yet
+    n = int(round(1.0 / dt))
     vz = np.zeros((n + 1, stations.size))
     for k in range(1, n + 1):
         t = k * dt
@@ -165,13 +171,17 @@ def test_pulse_travels_at_the_wave_speed_and_reflects_inverted_at_the_anchor():
         cat.commit()
         vz[k] = cat.v[3 * nodes + 2]
 
-    def peak_time(y, j):  # parabola through the three samples around sample j
-        a, b, e = y[j - 1], y[j], y[j + 1]
-        return dt * (j + 0.5 * (a - e) / (a - 2 * b + e))
+    def peak_times(js, what):  # parabola through the three samples around each peak
+        t = []
+        for i, j in enumerate(js):
+            assert 0 < j < n, f"{what} at x = {stations[i]:g} m: no peak inside the record"
+            a, b, e = vz[j - 1, i], vz[j, i], vz[j + 1, i]
+            t.append(dt * (j + 0.5 * (a - e) / (a - 2 * b + e)))
+        return np.array(t)
 
     # direct pulse: the largest upward velocity (the reflections come back downward)
     j_up, j_down = vz.argmax(axis=0), vz.argmin(axis=0)
-    t_direct = np.array([peak_time(vz[:, i], j) for i, j in enumerate(j_up)])
+    t_direct = peak_times(j_up, "direct pulse")
     d = stations - xs
     np.testing.assert_allclose((t_direct - tau / 2) * c / d, 1.0, atol=0.02)
     speed = 1.0 / np.polyfit(d, t_direct, 1)[0]  # the slope, free of the source's offset
@@ -181,7 +191,7 @@ def test_pulse_travels_at_the_wave_speed_and_reflects_inverted_at_the_anchor():
 
     # reflection at the anchor: downward, at (x_s + x) / c + tau / 2, as strong as the direct
     # pulse after the same path (station x + 2 x_s: 40, 50, 60 m for 20, 30, 40 m)
-    t_refl = np.array([peak_time(vz[:, i], j) for i, j in enumerate(j_down)])
+    t_refl = peak_times(j_down, "reflection")
     np.testing.assert_allclose((t_refl - tau / 2) * c / (xs + stations), 1.0, atol=0.02)
     near = stations <= 40.0
     ratio = vz[j_down, np.arange(stations.size)][near] / v_direct[2:2 + near.sum()]
@@ -266,7 +276,7 @@ def test_en50318_statistics_stay_at_todays_values(en300):
     """Regression guard (see REFERENCE): the issue's tolerance for "the same answers", 0.5 % or
     0.3 N (0.3 mm for the uplift) where larger; no contact loss, as today."""
     got = en300.stats
-    assert got["failure"] is None
+    assert en300.status == 0 and got["failure"] is None, got["failure"]
     for key, ref in REFERENCE.items():
         tol = 0.0 if key == "contact_loss_pct" else max(0.005 * abs(ref), 0.3)
         assert got[key] == pytest.approx(ref, abs=tol), key
