@@ -6,6 +6,13 @@ Table 1 ranges; the seed's line; mesh and time-step convergence; the sensitivity
 that was chosen where the sources are silent; the vehicle and track; the ROS 2 graph against
 the in-process run. Every number in the report is computed by this
 module in the run that writes it. Runs go to a pool of worker processes (``--workers``).
+
+Exit status: 0 when every statistic of the EN 50318:2002 reference case (the acceptance) is
+inside its range, 1 (``EXIT_OUTSIDE``) when one is outside or not computed; the report is
+written either way and its Verdict section lists them. The 55 m case's EN 50318:2018 ranges
+are informational (the model behind them could not be confirmed, several are outside today):
+listed in the Verdict, never part of the exit status. ``--quick`` applies the same rule to its
+3-span numbers, which are not a validation and are mostly outside.
 """
 
 from __future__ import annotations
@@ -22,6 +29,8 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
+
+EXIT_OUTSIDE = 1  # a statistic of the acceptance case is outside its range
 
 REPO = next((p for p in Path(__file__).resolve().parents if (p / "Makefile").exists()),
             Path.cwd())
@@ -212,9 +221,50 @@ def _element_checks() -> list[str]:
     return lines
 
 
+def _inside(value, rng) -> bool:
+    """``value`` within the range ``(lo, hi)``, round-off forgiven; None (not computed) is not."""
+    lo, hi = rng
+    return value is not None and lo - 1e-9 <= value <= hi + 1e-9
+
+
+def outside_ranges(res: dict, case: str, ranges: dict) -> list[str]:
+    """Every statistic of ``case`` outside its range, one line each (scenario, statistic, value,
+    range); ``res[(case, speed)]`` holds a run's ``name`` and ``stats`` (None when the run
+    computed none), ``ranges`` maps speed -> {statistic: (lo, hi)}."""
+    out = []
+    for v, rngs in ranges.items():
+        r = res[(case, v)]
+        stats = r["stats"] or {}
+        for key, rng in rngs.items():
+            value = stats.get(key)
+            if not _inside(value, rng):
+                shown = "not computed" if value is None else f"{value:.4g}"
+                out.append(f"{r['name']}: {LABELS[key]} {shown}, range {rng[0]:g} – {rng[1]:g}")
+    return out
+
+
+def _verdict(failures: list[str], informational: list[str]) -> list[str]:
+    """The Verdict section: what decides the exit status, and what is known and informational."""
+    L = ["## Verdict", ""]
+    if failures:
+        L += [f"**NOT met: {len(failures)} statistics of the EN 50318:2002 reference case "
+              "outside their acceptance ranges** (section 2; `railcat validate` exits with "
+              f"status {EXIT_OUTSIDE}):", ""] + [f"- {f}" for f in failures]
+    else:
+        L += ["**Met: every statistic of the EN 50318:2002 reference case inside its acceptance "
+              "range** (section 2; `railcat validate` exits with status 0)."]
+    L += ["", f"Informational, not part of the exit status: {len(informational)} numbers of the "
+          "55 m benchmark-like case outside the EN 50318:2018 ranges of seed Table 1 (section 3: "
+          "the model behind these ranges could not be confirmed; the pantograph's damping and "
+          "mass ordering are chosen).", ""]
+    if informational:
+        L += [f"- {f}" for f in informational] + [""]
+    return L
+
+
 def _row(key, rng, ours, other=None):
     lo, hi = rng
-    inside = ours is not None and lo - 1e-9 <= ours <= hi + 1e-9
+    inside = _inside(ours, rng)
     o = "—" if ours is None else f"{ours:.1f}"
     cells = [LABELS[key], f"{lo:g} – {hi:g}", o]
     if other is not None:
@@ -313,6 +363,8 @@ def main(argv=None) -> int:
     if a.quick:
         L += ["**Quick mode**: 3-span lines, no convergence or sensitivity study. These numbers "
               "are NOT a validation.", ""]
+    failures = outside_ranges(res, "en", EN2002_RANGES)
+    L += _verdict(failures, outside_ranges(res, "bm", EN2018_RANGES))
     L += ["## 1. Cable element and shape finding", ""] + _element_checks() + [""]
 
     L += ["## 2. EN 50318:2002 reference case", "",
@@ -412,8 +464,7 @@ def main(argv=None) -> int:
             st = res[("sens", label)]["stats"]
             ds = [st[k] - base[k] for k in ("mean_N", "std_N", "stat_max_N", "stat_min_N",
                                              "max_N", "min_N", "uplift_at_support_mm")]
-            inside = all(lo - 1e-9 <= st[k] <= hi + 1e-9
-                         for k, (lo, hi) in EN2002_RANGES[300].items())
+            inside = all(_inside(st[k], rng) for k, rng in EN2002_RANGES[300].items())
             L.append(f"| {label} | {why} | " + " | ".join(f"{d:+.1f}" for d in ds) +
                      f" | {'yes' if inside else 'no'} |")
         L.append("")
@@ -426,4 +477,10 @@ def main(argv=None) -> int:
            for k, r in res.items()}
     (img / "results.json").write_text(json.dumps(raw, indent=1))
     print(f"wrote {a.out}", file=sys.stderr)
+    if failures:
+        print(f"railcat validate: {len(failures)} statistics of the EN 50318:2002 reference case "
+              "outside their acceptance ranges:", file=sys.stderr)
+        for f in failures:
+            print(f"  {f}", file=sys.stderr)
+        return EXIT_OUTSIDE
     return 0
