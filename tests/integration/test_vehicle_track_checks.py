@@ -1,5 +1,6 @@
 """The vehicle-track section of the validation report in quick mode, end to end: every check
-is there with its numbers, no placeholder is left, and the figures it links exist.
+is there with its numbers and is met (but for the quick mode's known exceptions,
+``QUICK_NOT_MET``), no placeholder is left, and the figures it links exist.
 
 One quick run (about a minute on one worker) is shared by the tests of this module.
 """
@@ -49,11 +50,22 @@ def test_no_placeholder_is_left(quick_section):
         assert brace not in text, f"{brace!r} left in the section"
 
 
+# Verdicts NOT met in quick mode today, stated here so that they are neither hidden nor taken
+# for a pass: the coupled runs are cut to 3 spans (144 m), too short for both checks of that
+# subsection. sigma of the contact force falls (-4 %) instead of rising with the harmonic
+# irregularity (in the full report it rises, +1.1 %), and the car-body spectrum's bins are
+# 10 % of 1/15 m^-1 apart, coarser than the 5 % asked (the report says so). Any other NOT met,
+# or a change of these, fails.
+QUICK_NOT_MET = {"### Coupled system: harmonic irregularity against smooth track": 2}
+
+
 @pytest.mark.parametrize("heading", [h for h in SUBSECTIONS if h != "### The seed's "
                                      "vehicle-track check" and h != "### Timing"])
-def test_each_acceptance_states_a_verdict(quick_section, heading):
+def test_each_acceptance_is_met(quick_section, heading):
     _, lines = quick_section
-    assert re.search(r"\b(met|NOT met)\b", _block(lines, heading))
+    verdicts = re.findall(r"\b(NOT met|met)\b", _block(lines, heading))
+    assert verdicts, "no verdict stated"
+    assert verdicts.count("NOT met") == QUICK_NOT_MET.get(heading, 0), verdicts
 
 
 def test_the_numbers_are_stated(quick_section):

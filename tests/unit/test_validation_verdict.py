@@ -31,7 +31,8 @@ def test_a_value_outside_its_range_is_named_with_its_range():
 def test_contact_loss_counts_when_the_range_is_zero():
     res = _results("en", EN2002_RANGES)
     res[("en", 250)]["stats"]["contact_loss_pct"] = 0.01
-    assert outside_ranges(res, "en", EN2002_RANGES) == ["en-250: contact loss [%] 0.01, range 0 – 0"]
+    assert outside_ranges(res, "en", EN2002_RANGES) == [
+        "en-250: contact loss [%] 0.01, range 0 – 0"]
 
 
 def test_a_run_without_statistics_fails_every_range():
