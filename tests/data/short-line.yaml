@@ -10,6 +10,7 @@ catenary:
   contact_wire_height: 5.3       # as en50318-2002-250
   encumbrance: 1.2               # as en50318-2002-250
   stagger: 0.2                   # as en50318-2002-250
+  lateral_dofs: held             # chosen: the vertical model; the lateral DOFs take no load (VALIDATION.md: free moves no statistic)
   contact_wire:
     mass_per_length: 1.35        # as en50318-2002-250
     tension: 20000.0             # as en50318-2002-250

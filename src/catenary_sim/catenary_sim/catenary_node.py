@@ -4,7 +4,8 @@
 
 Answers the coupler's requests (``contact_coupler.graph.protocol``) with calls of
 ``contact_coupler.ends.CatenaryEnd``: the impedance trial, a trial under a given force, and the
-commit, whose reply carries the support uplift and, when asked, the deformed node table.
+commit, whose reply carries the support uplift, the trials and Newton iterations so far and,
+when asked, the deformed node table.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ class CatenaryHandler:
 
     def ready(self) -> dict:
         cat = self.end.catenary
-        return dict(n_dof=cat.ndof, z_wire0=self.end.z_wire0,
+        return dict(n_dof=cat.ndof, n_unknowns=int(cat.free.size), z_wire0=self.end.z_wire0,
                     layout=layout_to_json(self.end.layout()))
 
     def answer(self, kind, p):
@@ -34,7 +35,8 @@ class CatenaryHandler:
             return self.end.trial(t, fc, x)
         if kind == COMMIT:
             uplift, nodes = self.end.commit(bool(p[0]))
-            return uplift if nodes is None else [*uplift, *nodes.ravel()]
+            counts = (self.end.trials, self.end.newton_iterations)
+            return [*uplift, *counts] if nodes is None else [*uplift, *counts, *nodes.ravel()]
         raise KeyError(kind)
 
 

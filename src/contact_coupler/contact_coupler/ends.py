@@ -49,6 +49,12 @@ class CatenaryEnd:
         cat.start(static_contact_force(s), x0)
         self.z_wire0 = cat.contact_wire_z(x0)
         self.n_supports = cat.mesh.cw_supports.size
+        self.trials = 0  # catenary trials so far, and their Newton iterations
+        self.newton_iterations = 0
+
+    def _count(self) -> None:
+        self.trials += 1
+        self.newton_iterations += self.catenary.iterations
 
     def layout(self) -> LineLayout:
         return layout_of(self.catenary)
@@ -57,11 +63,14 @@ class CatenaryEnd:
         """(z_wire, d z_wire / d fc, fc) with the contact law in the solve (seed Eq. 18)."""
         cat = self.catenary
         z, c = cat.trial(t_next, 0.0, x_contact, impedance=(z_head0, c_head, stiffness))
+        self._count()
         return z, c, cat.contact_force
 
     def trial(self, t_next, contact_force, x_contact):
         """(z_wire, d z_wire / d fc) under a given contact force."""
-        return self.catenary.trial(t_next, contact_force, x_contact)
+        out = self.catenary.trial(t_next, contact_force, x_contact)
+        self._count()
+        return out
 
     def commit(self, geometry: bool):
         """Commit the last trial; (support uplift (supports,) [m], nodes (n, 3) or None)."""

@@ -15,6 +15,7 @@ catenary:
   contact_wire_height: float    # m, at the supports
   encumbrance: float            # m, messenger above contact wire at the supports
   stagger: float                # m, +/- alternately at the supports
+  lateral_dofs: held|free       # held: the wires' lateral DOFs stay in the installed plan
   contact_wire: {mass_per_length: kg/m, tension: N, EA: N, EI: N m^2, element_length: m}
   messenger: {...}              # the same keys as contact_wire
   droppers:                     # the same layout in every span
@@ -266,6 +267,7 @@ _SCHEMA: dict = {
         "contact_wire_height": _Leaf("number", "m"),
         "encumbrance": _Leaf("number", "m"),
         "stagger": _Leaf("number", "m"),
+        "lateral_dofs": _Leaf("text"),
         "contact_wire": _WIRE,
         "messenger": _WIRE,
         "droppers": {
@@ -620,14 +622,16 @@ def _build(ctx: _Context, data: dict, source_path: str, text: str) -> Scenario:
              steady_arm_stiffness=float(c["steady_arm"]["vertical_stiffness"]),
              messenger_support_stiffness=float(c["messenger_support"]["vertical_stiffness"]),
              rayleigh_alpha=float(c["damping"]["rayleigh_alpha"]),
-             rayleigh_beta=float(c["damping"]["rayleigh_beta"])),
+             rayleigh_beta=float(c["damping"]["rayleigh_beta"]),
+             lateral_dofs=c["lateral_dofs"]),
         {**{k: f"catenary.{k}" for k in scalars},
          "droppers.positions": "catenary.droppers.positions", "presag": presag_key,
          "steady_arm_mass": "catenary.steady_arm.mass",
          "steady_arm_stiffness": "catenary.steady_arm.vertical_stiffness",
          "messenger_support_stiffness": "catenary.messenger_support.vertical_stiffness",
          "rayleigh_alpha": "catenary.damping.rayleigh_alpha",
-         "rayleigh_beta": "catenary.damping.rayleigh_beta"})
+         "rayleigh_beta": "catenary.damping.rayleigh_beta",
+         "lateral_dofs": "catenary.lateral_dofs"})
 
     aero = p["aerodynamic"]
     pantograph = _construct(

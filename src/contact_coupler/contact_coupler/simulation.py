@@ -39,6 +39,7 @@ class Initial:
 
     layout: LineLayout
     n_dof: int
+    n_unknowns: int  # the catenary's free DOFs (what its solver solves for)
     contact_force: float  # static contact force [N]
     z_head: float  # pan-head height [m]
     z_wire: float  # contact-wire height at the contact point [m]
@@ -61,7 +62,7 @@ class InProcessTransport:
 
     def start(self) -> Initial:
         c, v = self.cat_end, self.veh_end
-        return Initial(c.layout(), c.catenary.ndof, v.static_force,
+        return Initial(c.layout(), c.catenary.ndof, c.catenary.free.size, v.static_force,
                        self.head_offset + v.head_z0, c.z_wire0, v.vehicle_state())
 
     def head_response(self, t_next):
@@ -78,6 +79,10 @@ class InProcessTransport:
         """Commit both; (support uplift, vehicle state or None, nodes or None)."""
         uplift, nodes = self.cat_end.commit(geometry)
         return uplift, self.veh_end.commit(t_next, contact_force), nodes
+
+    def newton_counts(self) -> tuple[int, int]:
+        """(catenary trials, their Newton iterations) so far."""
+        return self.cat_end.trials, self.cat_end.newton_iterations
 
 
 @dataclass
@@ -205,12 +210,14 @@ def run(s: Scenario, progress=None, observers=(), link=None) -> RunResult:
     elif inside.any():
         warnings.append("the run stopped inside the evaluation window: no statistics")
     sim_s = done * dt
+    trials, newton_its = link.newton_counts()
     run_info = dict(sim_s=sim_s, wall_s=wall, rtf=sim_s / wall if wall > 0 else 0.0,
                     steps=done, iterations_mean=float(it[1:m].mean()) if done else 0.0,
+                    newton_iterations_mean=newton_its / trials if trials else 0.0,
                     ms_per_step=1e3 * step_wall / done if done else 0.0,
                     peak_memory_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
                     speed_ratio=ratio,
-                    n_dof=init.n_dof)
+                    n_dof=init.n_dof, n_unknowns=init.n_unknowns)
     result = RunResult(s, t[:m], x[:m], fc[:m], zh[:m], zw[:m], it[:m], res[:m], sup[:m],
                        support_x, None if veh is None else {k: a[:m] for k, a in veh.items()},
                        stats, run_info, warnings, failure)

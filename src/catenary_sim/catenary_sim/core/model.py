@@ -34,6 +34,7 @@ shared between the element's nodes by linear interpolation.
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 
 import numpy as np
@@ -44,7 +45,7 @@ from scipy.linalg import lapack
 from . import cable
 from .banded import BandedCholesky, NotPositiveDefinite
 from .params import CatenaryParams
-from .timestep import newton, sync_rows
+from .timestep import lincomb, newton, predict, sync_rows
 
 GRAVITY = 9.81  # m/s^2
 # N: largest out-of-balance force at which a static solve has converged. Node coordinates of
@@ -302,13 +303,15 @@ def build_mesh(p: CatenaryParams) -> Mesh:
         fixed += [3 * nodes[0], 3 * nodes[0] + 1, 3 * nodes[0] + 2]
         fixed += [3 * nodes[-1] + 1, 3 * nodes[-1] + 2]
         fixed += list(3 * sup[1:-1] + 1)  # lateral restraint at the supports
+    if p.lateral_dofs == "held":
+        fixed += list(3 * np.arange(X.shape[0]) + 1)
     spring_nodes = np.concatenate((cws[1:-1], mws[1:-1]))
     spring_k = np.concatenate((np.full(cws.size - 2, p.steady_arm_stiffness),
                                np.full(mws.size - 2, p.messenger_support_stiffness)))
     return Mesh(X=X, mass=mass, cw_nodes=cwn, mw_nodes=mwn, cw_supports=cws, mw_supports=mws,
                 cable_I=I, cable_J=J, cable_L0=L0, cable_w=wv, cable_EA=EA, cable_F=Fel,
                 cable_wire=cable_wire, drop_top=top, drop_bot=bot, drop_L0=L0d, drop_EA=EAd,
-                f_const=f, fixed=np.array(sorted(fixed)), spring_nodes=spring_nodes,
+                f_const=f, fixed=np.unique(fixed), spring_nodes=spring_nodes,
                 spring_k=spring_k)
 
 
@@ -493,6 +496,7 @@ class Catenary:
                               np.max(np.abs(m.drop_bot - m.drop_top), initial=0),
                               np.max(st_nodes.max(1) - st_nodes.min(1), initial=0)))
         self._node_x = self.X_static[:, 0].copy()
+        self._window_half = LOCAL_WINDOW
         self._window = None
         # committed dynamic state (displacement u = x - x_static)
         self.t = 0.0
@@ -500,7 +504,8 @@ class Catenary:
         self.a = np.zeros(self.ndof)
         self._a_prev = self.a
         self._r_old = np.zeros(self.ndof)  # C v - f_int - f_ext at the committed state
-        self._cw_x = self.X_static[m.cw_nodes, 0]
+        self._cw_x_list = self.X_static[m.cw_nodes, 0].tolist()
+        self._cw_nodes_list = [int(k) for k in m.cw_nodes]
         self._trial = None
         self.iterations = 0
         self.local_iterations = 0  # of them, confined to the window around the pantograph
@@ -591,18 +596,19 @@ class Catenary:
     # ----------------------------------------------------------------- contact point
     def contact_element(self, x_contact: float):
         """Contact-wire nodes (a, b) around ``x_contact`` and the linear weights (Na, Nb)."""
-        k = int(np.clip(np.searchsorted(self._cw_x, x_contact, side="right") - 1,
-                        0, self._cw_x.size - 2))
-        xa, xb = self._cw_x[k], self._cw_x[k + 1]
+        cw_x = self._cw_x_list  # bisect on a list: this runs twice a step
+        k = min(max(bisect.bisect_right(cw_x, x_contact) - 1, 0), len(cw_x) - 2)
+        xa, xb = cw_x[k], cw_x[k + 1]
         s = (x_contact - xa) / (xb - xa)
-        return self.mesh.cw_nodes[k], self.mesh.cw_nodes[k + 1], 1.0 - s, s
+        return self._cw_nodes_list[k], self._cw_nodes_list[k + 1], 1.0 - s, s
 
     def _local_window(self, x_contact: float):
         """The window of local Newton iterations around ``x_contact`` (``timestep.newton``'s
         ``window``): its factor, free positions [p, q) and the residual's range."""
         q_n = WINDOW_QUANTUM
-        n0 = int(np.searchsorted(self._node_x, x_contact - LOCAL_WINDOW)) // q_n * q_n
-        n1 = min(-(-int(np.searchsorted(self._node_x, x_contact + LOCAL_WINDOW)) // q_n) * q_n,
+        h = self._window_half
+        n0 = int(np.searchsorted(self._node_x, x_contact - h)) // q_n * q_n
+        n1 = min(-(-int(np.searchsorted(self._node_x, x_contact + h)) // q_n) * q_n,
                  self.n_nodes)
         if self._window is None or self._window[0] != (n0, n1):
             free = self.free
@@ -635,10 +641,12 @@ class Catenary:
         """d(contact-wire height)/d(contact force) at ``x_contact`` for one step [m/N]."""
         a, b, Na, Nb = self.contact_element(x_contact)
         ca, cb = self._unit_responses(a, b)
-        w = Na * ca + Nb * cb
-        za = w[self._dof_pos[3 * a + 2]] if self._dof_pos[3 * a + 2] >= 0 else 0.0
-        zb = w[self._dof_pos[3 * b + 2]] if self._dof_pos[3 * b + 2] >= 0 else 0.0
-        return float(Na * za + Nb * zb)
+        c = 0.0
+        for node, weight in ((a, Na), (b, Nb)):
+            pos = self._dof_pos[3 * node + 2]
+            if pos >= 0:
+                c += weight * (Na * ca[pos] + Nb * cb[pos])
+        return float(c)
 
     # ----------------------------------------------------------------- stepping contract
     def trial(self, t_next: float, contact_force: float, x_contact: float, impedance=None):
@@ -662,10 +670,11 @@ class Catenary:
         z0, k_c = 0.0, 0.0
         cpos, cwgt = np.array([k for k in (ia, ib) if k >= 0], np.int64), \
             np.array([w for k, w in ((ia, Na), (ib, Nb)) if k >= 0])
-        cZ = Na * ua + Nb * ub
+        cZ = lincomb(Na, ua, Nb, ub)
         if impedance is not None:
             z0, c_head, Ks = impedance
             k_c = Ks / (1.0 - Ks * c_head)  # contact and head springs in series
+        u_n = self.x - self._x_static
         if self._trial is not None and self._trial["t"] == t_next:
             # a repeated trial of this step (coupling iteration): start from the last trial
             # moved by the linear response to the change of contact force
@@ -675,16 +684,15 @@ class Catenary:
             F = self._trial["F"].copy()
         else:
             # predictor: the acceleration extrapolated linearly from the last two steps
-            a_p = 2.0 * a_n - self._a_prev
-            x = self.x + dt * v_n + dt * dt * ((0.5 - b) * a_n + b * a_p)
+            x = np.empty(self.ndof)
+            predict(self.x, v_n, a_n, self._a_prev, dt, b, x)
             F = self._F_el.copy()
             sync_rows(self._flin[0], self._F_lin, *self._flin[1:])  # undo an uncommitted trial
         n = self.ndof
         a, v, r = np.zeros(n), np.zeros(n), np.empty(n)
         R, slack, y, wl = self._scratch
         N = np.empty(self.mesh.drop_top.size)
-        state = (self._x_static, self.x - self._x_static, v_n, a_n, self._r_old, self._M,
-                 self._f_const)
+        state = (self._x_static, u_n, v_n, a_n, self._r_old, self._M, self._f_const)
         status, it, local, res, fc, ns, element = newton(
             x, state, (a, v, r, wl), self._cab, self._drop, self._lin, self._coef,
             (za, zb, Na, Nb, float(contact_force), impedance is not None, z0, k_c),

@@ -94,6 +94,9 @@ class DropperParams:
                       inclusive=True)
 
 
+LATERAL_DOFS = ("held", "free")
+
+
 @dataclass(frozen=True)
 class CatenaryParams:
     """A simple catenary of ``n_spans`` identical spans."""
@@ -112,8 +115,14 @@ class CatenaryParams:
     messenger_support_stiffness: float  # N/m, > 0 (vertical, messenger at each support)
     rayleigh_alpha: float  # 1/s, >= 0   (C = alpha M + beta K)
     rayleigh_beta: float  # s, >= 0
+    # "held": the wires' lateral DOFs stay at the installed plan (the vertical model, two
+    # thirds of the unknowns); "free": they are solved too (all three coordinates of a node)
+    lateral_dofs: str = "held"
 
     def __post_init__(self) -> None:
+        if self.lateral_dofs not in LATERAL_DOFS:
+            raise ValueError(f"lateral_dofs: must be one of {', '.join(LATERAL_DOFS)}, "
+                             f"got {self.lateral_dofs!r}")
         if isinstance(self.n_spans, bool) or not isinstance(self.n_spans, int) or self.n_spans < 1:
             raise ValueError(f"n_spans: must be an integer >= 1, got {self.n_spans!r}")
         _check_number("span_length", self.span_length, "m", inclusive=False)

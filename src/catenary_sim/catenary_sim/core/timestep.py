@@ -72,7 +72,9 @@ LOCAL_MAX = 8  # local iterations before a global one is tried again
 def residual(x, state, out, cab, drop, lin, coef, contact, dofs, F, flin, R, N, rng):
     """Fill ``R`` (free DOFs), ``N`` (dropper forces) and ``out = (a, v, r, w)`` for the trial
     position ``x`` on the DOF range ``rng = (lo, hi, k_lo, k_hi)``: full DOFs [lo, hi) of whole
-    nodes, free positions [k_lo, k_hi) of the free DOFs inside it. ``F`` (n_el, 3) is the cable
+    nodes, free positions [k_lo, k_hi) of the free DOFs inside it. On a range, ``R`` and
+    ``out`` must hold the last evaluation's values outside it (elements across the range's
+    edge read ``v`` and ``w`` there). ``F`` (n_el, 3) is the cable
     forces' warm start, updated in place; ``flin = (Flin, mark, log, n_log)``: their last exact
     evaluations (n_el, 12) (``cable._update``) and the log of the rows changed (``mark`` (n_el,)
     is 1 for a logged row, ``n_log`` (1,) the log's length); ``dofs = (free, fixed)``.
@@ -196,6 +198,25 @@ def residual(x, state, out, cab, drop, lin, coef, contact, dofs, F, flin, R, N, 
 
 
 @njit(cache=True)
+def predict(x_n, v_n, a_n, a_prev, dt, beta, x):
+    """The predictor ``x`` of the next step: Newmark's displacement with the acceleration
+    extrapolated linearly from the last two steps, ``a = 2 a_n - a_prev``."""
+    for i in range(x.size):
+        x[i] = x_n[i] + dt * v_n[i] + dt * dt * ((0.5 - beta) * a_n[i]
+                                                 + beta * (2.0 * a_n[i] - a_prev[i]))
+    return x
+
+
+@njit(cache=True)
+def lincomb(a, x, b, y):
+    """``a x + b y`` as a new array."""
+    out = np.empty_like(x)
+    for i in range(x.size):
+        out[i] = a * x[i] + b * y[i]
+    return out
+
+
+@njit(cache=True)
 def sync_rows(dst, src, mark, log, n_log):
     """Copy the logged rows of ``src`` into ``dst`` and clear the log."""
     for j in range(n_log[0]):
@@ -238,7 +259,7 @@ def _woodbury(y, p, q, slack, ns, with_contact, wood, fac, alpha):
     m = ns + (1 if with_contact else 0)
     if m == 0:
         return True
-    if ns >= slots.shape[0]:
+    if ns > slots.shape[0]:
         return False
     cols = np.empty(m, dtype=np.int64)
     for j in range(ns):  # mark the slots in use now: they must not be evicted

@@ -65,6 +65,7 @@ class RosTransport:
         self.exchanges = 0  # round trips (parallel requests count once)
         self.exchange_s = 0.0  # wall time spent in them
         self._next_head = None
+        self._newton = (0, 0)  # the catenary's trials and Newton iterations, from its commits
         self.lost = set()  # partners that went silent
         self._wait_ready(startup_timeout_s)
 
@@ -163,7 +164,8 @@ class RosTransport:
         c, v = self.ready["catenary"], self.ready["vehicle_track"]
         self.n_supports = len(c["layout"]["support_x"])
         self.head_offset = head_offset(self.s, c["z_wire0"], v["static_force"], v["head_z0"])
-        return Initial(layout_from_json(c["layout"]), c["n_dof"], v["static_force"],
+        return Initial(layout_from_json(c["layout"]), c["n_dof"], c["n_unknowns"],
+                       v["static_force"],
                        self.head_offset + v["head_z0"], c["z_wire0"],
                        None if v["vehicle"] is None else unflatten(v["vehicle"]))
 
@@ -193,13 +195,19 @@ class RosTransport:
         self._send("vehicle_track", k, COMMIT, (t_next, contact_force, t_after))
         out = self._receive(ROLES, k, COMMIT)
         cat = out["catenary"]
-        uplift = cat[:self.n_supports].copy()
-        nodes = cat[self.n_supports:].reshape(-1, 3).copy() if geometry else None
+        n = self.n_supports
+        uplift = cat[:n].copy()
+        self._newton = (int(cat[n]), int(cat[n + 1]))
+        nodes = cat[n + 2:].reshape(-1, 3).copy() if geometry else None
         veh = out["vehicle_track"]
         self._next_head = (t_after, veh[0], veh[1])
         if self.clock.get_subscription_count():  # a publish costs ~0.2 ms: only if heard
             self.clock.publish(_clock(t_next))
         return uplift, (unflatten(veh[2:]) if veh.size > 2 else None), nodes
+
+    def newton_counts(self) -> tuple[int, int]:
+        """(catenary trials, their Newton iterations) up to the last commit."""
+        return self._newton
 
     def stop(self) -> dict:
         """Tell both partners the run is over; what they saw (None where they did not answer

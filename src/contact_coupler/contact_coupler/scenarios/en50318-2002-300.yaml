@@ -10,6 +10,7 @@ catenary:
   contact_wire_height: 5.3       # chosen: typical; vertical dynamics do not depend on it
   encumbrance: 1.2               # chosen: common for this class of line
   stagger: 0.2                   # chosen: common; vertical statistics barely depend on it
+  lateral_dofs: held             # chosen: the vertical model; the lateral DOFs take no load (VALIDATION.md: free moves no statistic)
   contact_wire:
     mass_per_length: 1.35        # REF, medium
     tension: 20000.0             # REF, medium

@@ -11,6 +11,7 @@ catenary:
   contact_wire_height: 5.3       # REF (SEED installation height)
   encumbrance: 1.6               # REF, high (SEED, WANG2016)
   stagger: 0.2                   # REF (SEED; WANG2016 gives 0.3)
+  lateral_dofs: held             # chosen: the vertical model; the lateral DOFs take no load (VALIDATION.md: free moves no statistic)
   contact_wire:                  # CTMH120
     mass_per_length: 1.082       # REF (SEED)
     tension: 27000.0             # REF (WANG2016)

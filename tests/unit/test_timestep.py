@@ -1,0 +1,229 @@
+"""The compiled time step (banded.py, timestep.py, cable._update) against second paths.
+
+Each piece is checked against an independent computation of the same quantity:
+- the banded Cholesky solve and the factor of a block against scipy's sparse LU;
+- ``cable._update`` against the element's closed form (the forces it returns must reproduce
+  the offsets asked for), on both its paths (one step from the last evaluation, Newton);
+- ``timestep.residual`` against the equation of motion assembled from ``internal_forces``, the
+  sparse tangent ``K0`` and the lumped masses, on the whole line and on a local range;
+- a trial's converged state against a Newton iteration written here with scipy's solver and
+  the exact slack-dropper stiffness, and with local iterations or a tiny slot table against
+  the plain global iteration (they change the path, not the answer);
+- ``lateral_dofs``: held keeps every lateral DOF at the installed plan, free lets them move.
+"""
+
+import dataclasses
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from catenary_sim.core import cable, model, timestep
+from catenary_sim.core.banded import BandedCholesky
+from catenary_sim.core.model import Catenary
+from contact_coupler.scenario import ScenarioError, load_scenario
+
+DT = 5e-4
+
+
+def line(name="en50318-2002-300", n_spans=3, **changes):
+    return dataclasses.replace(load_scenario(name).catenary, n_spans=n_spans, **changes)
+
+
+def spd_band(n, bw, seed=0):
+    rng = np.random.default_rng(seed)
+    offs = [rng.standard_normal(n - k) * 0.3 for k in range(1, bw + 1)]
+    U = sp.diags([np.full(n, 2.0 * bw)] + offs, list(range(bw + 1)), shape=(n, n))
+    return (U + sp.triu(U, 1).T).tocsr()
+
+
+@pytest.mark.parametrize("n, bw", [(500, 9), (7, 6), (40, 1)])
+def test_banded_solve_matches_a_sparse_lu(n, bw):
+    A = spd_band(n, bw)
+    b = np.random.default_rng(1).standard_normal(n)
+    x = BandedCholesky(A).solve(b)
+    np.testing.assert_allclose(x, spla.spsolve(A.tocsc(), b), rtol=1e-12, atol=1e-12)
+
+
+def test_factor_of_a_block_solves_the_block():
+    A = spd_band(300, 9)
+    p, q = 50, 170
+    b = np.random.default_rng(2).standard_normal(q - p)
+    x = BandedCholesky(A).block(p, q).solve(b)
+    np.testing.assert_allclose(x, spla.spsolve(A[p:q, p:q].tocsc(), b), rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("step", [1e-9, 1e-7, 1e-4])
+def test_element_update_reproduces_the_offsets(step):
+    """From an exact evaluation, move the ends by ``step`` m and solve again: the closed form at
+    the returned forces gives back the offsets (1e-9 m takes the one-step path, 1e-4 m Newton)."""
+    L0, w, EA = np.array([0.25]), np.array([13.2]), np.array([1.8e7])
+    F0 = np.array([[-20000.0, 0.0, 0.5 * 13.2 * 0.25 + 3.0]])
+    lin = cable.linearisation(F0, L0, w, EA)
+    l0 = cable.offsets(F0, L0, w, EA)[0]
+    l_new = l0 + step * np.array([0.3, 0.0, 1.0])
+    F = F0.copy()
+    tol = 1.4e-11
+    code = cable._update(*l_new, L0[0], w[0], EA[0], F, 0, lin, tol, 50)
+    assert code == (0 if step < 1e-8 else 1)
+    np.testing.assert_allclose(cable.offsets(F, L0, w, EA)[0], l_new, rtol=0, atol=tol)
+    if code == 1:  # the table now holds an exact evaluation near the answer
+        np.testing.assert_allclose(lin[0, 3:6], cable.offsets(lin[:1, :3], L0, w, EA)[0],
+                                   rtol=0, atol=1e-15)
+
+
+def _moved(c, seed=3, scale=2e-4):
+    """A state of the line in motion: displaced, with velocities and accelerations."""
+    rng = np.random.default_rng(seed)
+    x = c.x.copy()
+    dx = np.zeros(c.ndof)
+    dx[c.free] = scale * rng.standard_normal(c.free.size)
+    return x + dx, rng
+
+
+def _reference_residual(c, x, un, vn, an, fc, za, zb, Na, Nb):
+    """The out-of-balance force assembled with numpy and scipy from model.py's own pieces."""
+    b, g, dt = c.beta, c.gamma, c.dt
+    u = x - c._x_static
+    a = (u - un - dt * vn) / (b * dt * dt) - (0.5 / b - 1.0) * an
+    v = vn + dt * ((1.0 - g) * an + g * a)
+    f, _, N = c.internal_forces(x, tol=c._cable_tol)
+    C = c.p.rayleigh_alpha * sp.diags(c._M) + c.p.rayleigh_beta * c.K0
+    f_ext = c._f_const.copy()
+    f_ext[za] += fc * Na
+    f_ext[zb] += fc * Nb
+    r = C @ v - f - f_ext
+    return (c._M * a + (1.0 + c.alpha) * r - c.alpha * c._r_old)[c.free], N
+
+
+def _compiled_residual(c, x, un, vn, an, fc, za, zb, Na, Nb, rng=None, R=None, F=None,
+                       out=None):
+    n = c.ndof
+    out = (np.zeros(n), np.zeros(n), np.empty(n), np.empty(n)) if out is None else out
+    R = np.zeros(c.free.size) if R is None else R
+    N = np.empty(c.mesh.drop_top.size)
+    flin = (c._F_lin.copy(), np.zeros(c._F_lin.shape[0], np.int64),
+            np.zeros(c._F_lin.shape[0], np.int64), np.zeros(1, np.int64))
+    state = (c._x_static, un, vn, an, c._r_old, c._M, c._f_const)
+    F = c._F_el.copy() if F is None else F
+    timestep.residual(x, state, out, c._cab, c._drop, c._lin, c._coef,
+                      (za, zb, Na, Nb, fc, False, 0.0, 0.0), c._dofs, F, flin, R, N,
+                      (0, n, 0, c.free.size) if rng is None else rng)
+    return R, N, F, out
+
+
+def test_residual_matches_the_assembled_equation_of_motion():
+    c = Catenary(line(), DT)
+    x, rng = _moved(c)
+    un = np.zeros(c.ndof)
+    vn, an = np.zeros(c.ndof), np.zeros(c.ndof)
+    vn[c.free] = 0.05 * rng.standard_normal(c.free.size)
+    an[c.free] = 5.0 * rng.standard_normal(c.free.size)
+    ca, cb, Na, Nb = c.contact_element(70.0)
+    args = (x, un, vn, an, 150.0, 3 * ca + 2, 3 * cb + 2, Na, Nb)
+    R_ref, N_ref = _reference_residual(c, *args)
+    R, N, _, _ = _compiled_residual(c, *args)
+    assert np.max(np.abs(R_ref)) > 1e3  # a state far from equilibrium: every term counts
+    np.testing.assert_allclose(R, R_ref, rtol=0, atol=5e-3)  # the cable offsets' tolerance
+    np.testing.assert_allclose(N, N_ref, rtol=1e-12, atol=1e-9)
+
+
+def test_residual_on_a_range_equals_the_whole_line_there():
+    c = Catenary(line(), DT)
+    x0, rng = _moved(c)
+    zeros = np.zeros(c.ndof)
+    ca, cb, Na, Nb = c.contact_element(70.0)
+    contact = (150.0, 3 * ca + 2, 3 * cb + 2, Na, Nb)
+    R, _, F, out = _compiled_residual(c, x0, zeros, zeros, zeros, *contact)
+    # move the nodes of 60-80 m only, then evaluate the range they reach
+    n0, n1 = np.searchsorted(c._node_x, [60.0, 80.0])
+    moved = c.free[(c.free >= 3 * n0) & (c.free < 3 * n1)]
+    x1 = x0.copy()
+    x1[moved] += 1e-4 * rng.standard_normal(moved.size)
+    lo, hi = 3 * (n0 - c._reach), 3 * (n1 + c._reach)
+    rng_ = (lo, hi, int(np.searchsorted(c.free, lo)), int(np.searchsorted(c.free, hi)))
+    R_local, *_ = _compiled_residual(c, x1, zeros, zeros, zeros, *contact, rng=rng_,
+                                     R=R.copy(), F=F, out=out)
+    R_whole, *_ = _compiled_residual(c, x1, zeros, zeros, zeros, *contact)
+    assert np.max(np.abs(R_whole - R)) > 1.0  # the move changed the residual
+    np.testing.assert_allclose(R_local, R_whole, rtol=0, atol=5e-3)
+
+
+def _reference_trial(c, t_next, fc, x_contact):
+    """Newton's iteration of one step with scipy's sparse solver and the exact stiffness of
+    the slack droppers (the tangent of the step's iterate): an independent path to the same
+    converged state."""
+    b, g, dt = c.beta, c.gamma, c.dt
+    a_p = 2.0 * c.a - c._a_prev
+    x = c.x + dt * c.v + dt * dt * ((0.5 - b) * c.a + b * a_p)
+    ca, cb, Na, Nb = c.contact_element(x_contact)
+    un = c.x - c._x_static
+    C = c.p.rayleigh_alpha * sp.diags(c._M) + c.p.rayleigh_beta * c.K0
+    for _ in range(30):
+        R, _ = _reference_residual(c, x, un, c.v, c.a, fc, 3 * ca + 2, 3 * cb + 2, Na, Nb)
+        if np.max(np.abs(R)) <= c.force_tol:
+            return x
+        J = sp.diags(c._M / (b * dt * dt)) + (1 + c.alpha) * (g / (b * dt) * C + c.tangent(x))
+        x[c.free] -= spla.spsolve(J.tocsc()[c.free][:, c.free], R)
+    raise AssertionError("the reference Newton iteration did not converge")
+
+
+def _run(c, steps, x0=40.0, v=80.0, fc=140.0):
+    c.start(fc, x0)
+    for k in range(1, steps + 1):
+        c.trial(k * DT, fc, x0 + v * k * DT)
+        c.commit()
+
+
+def test_trial_converges_to_the_state_of_an_independent_newton_iteration():
+    c = Catenary(line(), DT)
+    _run(c, 60, fc=250.0)  # the wire is lifted and in motion: a dropper is slack
+    assert np.any(c.dropper_forces == 0.0)
+    t, xc = 61 * DT, 40.0 + 80.0 * 61 * DT
+    x_ref = _reference_trial(c, t, 250.0, xc)
+    c.trial(t, 250.0, xc)
+    # both meet the force tolerance; the states then agree to its compliance, far below a um
+    np.testing.assert_allclose(c._trial["x"], x_ref, rtol=0, atol=1e-8)
+
+
+@pytest.mark.parametrize("change", ["no local window", "four dropper slots"])
+def test_local_iterations_and_few_slots_change_the_path_not_the_answer(monkeypatch, change):
+    ref = Catenary(line(n_spans=6), DT)  # the window and the slots are set on construction
+    if change == "no local window":
+        monkeypatch.setattr(model, "LOCAL_WINDOW", 1e4)  # the window covers the line: global
+    else:
+        monkeypatch.setattr(model, "DROPPER_SLOTS", 4)
+    other = Catenary(line(n_spans=6), DT)
+    for c in (ref, other):
+        c.start(200.0, 100.0)
+    local, slack = 0, set()
+    for k in range(1, 1001):
+        for c in (ref, other):
+            c.trial(k * DT, 200.0, 100.0 + 80.0 * k * DT)
+            c.commit()
+        local += ref.local_iterations
+        slack |= set(np.flatnonzero(ref.dropper_forces == 0.0))
+    # the reference iterated locally, and more droppers went slack than four slots hold
+    assert local > 0 and len(slack) > 4
+    # each step is converged to the force tolerance (1e-2 N on a dynamic stiffness of
+    # M / (beta dt^2) ~ 5e6 N/m, ~2e-9 m), and 1000 undamped steps carry such differences on
+    np.testing.assert_allclose(other.x, ref.x, rtol=0, atol=1e-7)
+
+
+@pytest.mark.parametrize("lateral", ["held", "free"])
+def test_lateral_dofs(lateral):
+    c = Catenary(line(lateral_dofs=lateral), DT)
+    y = 3 * np.arange(c.n_nodes) + 1
+    held = np.isin(y, c.mesh.fixed)
+    assert held.all() if lateral == "held" else held.sum() < 0.1 * y.size
+    y0 = c.x[y].copy()
+    _run(c, 40)
+    moved = np.max(np.abs(c.x[y] - y0))
+    assert moved == 0.0 if lateral == "held" else moved > 0.0
+
+
+def test_a_scenario_with_unknown_lateral_dofs_is_rejected():
+    with pytest.raises(ScenarioError) as e:
+        load_scenario("en50318-2002-300", {"catenary.lateral_dofs": "fixed"})
+    assert "catenary.lateral_dofs" in str(e.value) and "held, free" in str(e.value)
