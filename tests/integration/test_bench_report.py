@@ -1,7 +1,9 @@
-"""``railcat bench --quick`` end to end: pinned child processes, the profile, the report text.
+"""``railcat bench --quick`` end to end: pinned child processes, the reference code from git,
+the line-length study, the profile, the report text.
 
-One quick run (a 60 m stretch of en50318-2002-250 and the profiled stretch of
-en50318-2002-300, about 30 s) is shared by the tests of this module.
+One quick run (a 60 m stretch of en50318-2002-250, the reference code on a stretch of
+en50318-2002-300, two line lengths, the profiled stretch; about a minute) is shared by the
+tests of this module.
 """
 
 import re
@@ -11,9 +13,13 @@ import pytest
 from contact_coupler.reports import bench
 
 TABLE_HEADER = ("| scenario | stretch [m] | simulated [s] | wall [s] | real-time factor "
-                "| RTF on CPU time | ms/step | coupling it./step | Newton it./trial | DOFs "
+                "| RTF on CPU time | ms/step | coupling it./step | Newton it./trial | unknowns "
                 "| peak RSS [MiB] | CPU share [%] |")
 PROFILE_HEADER = "| function | calls | tottime [s] | % of total | per call [µs] |"
+PARTS_HEADER = "| part | per trial | µs each | ms per step |"
+TARGETS_HEADER = "| target | reference | now | now / reference | met |"
+SCALING_HEADER = ("| spans | line [m] | unknowns | ms/step | µs/step per 1000 unknowns "
+                  "| peak RSS [MiB] | Newton it./trial | CPU share [%] |")
 
 
 class _FakeSection:
@@ -80,14 +86,40 @@ def test_quick_bench_measures_the_short_stretch(quick_report):
     assert int(dofs) > 0 and float(rss) > 0.0 and 0.0 < float(cpu) <= 101.0
 
 
-def test_quick_bench_profiles_and_explains_the_gap(quick_report):
+def test_quick_bench_profiles_and_splits_the_newton_solve(quick_report):
     _, text = quick_report
     rows = _table_rows(text, PROFILE_HEADER)
     assert len(rows) == bench.PROFILE_TOP
     shares = [float(r[3]) for r in rows]
     assert shares == sorted(shares, reverse=True) and 0.0 < sum(shares) <= 100.0
-    assert any(r[0].startswith("`catenary_sim.core.cable.") for r in rows)
-    assert "## What would close the gap" in text
-    assert "Estimate, not a measurement" in text
-    assert re.search(r"banded solves at \d+ µs each", text)
-    assert re.search(r"Acceptance target: .*\*\*(target met|below target)\*\*", text)
+    assert any("timestep" in r[0] and "newton" in r[0] for r in rows)
+    parts = _table_rows(text, PARTS_HEADER)
+    assert [p[0] for p in parts] == ["global residual evaluations",
+                                     "residual evaluations on the window",
+                                     "global banded solves", "banded solves on the window"]
+    for name, per_trial, us, ms in parts:
+        assert float(per_trial) >= 0.0 and float(us) > 0.0 and float(ms) >= 0.0
+    # at least the predictor's evaluation is global; the window is smaller than the line
+    assert float(parts[0][1]) >= 1.0 and float(parts[1][2]) < float(parts[0][2])
+    assert "## What is left between this and real time" in text
+
+
+def test_quick_bench_sets_the_targets_beside_the_reference_code(quick_report):
+    _, text = quick_report
+    assert f"Reference: commit {bench.REFERENCE_COMMIT}" in text
+    rows = {r[0]: r[1:] for r in _table_rows(text, TARGETS_HEADER)}
+    rtf = rows[f"`{bench.QUICK_SCENARIO}` (short stretch): real-time factor on one core >= 1"]
+    ref, now, ratio, met = rtf
+    assert float(ref) > 0.0 and float(now) > 0.0
+    assert float(ratio) == pytest.approx(float(now) / float(ref), rel=0.02)
+    assert met == ("**met**" if float(now) >= 1.0 else "**not met**")
+    assert any(k.startswith("with the second core") for k in rows)
+
+
+def test_quick_bench_measures_the_cost_against_the_line_length(quick_report):
+    _, text = quick_report
+    rows = _table_rows(text, SCALING_HEADER)
+    assert [int(r[0]) for r in rows] == list(bench.QUICK_SCALING_SPANS)
+    unknowns = [int(r[2]) for r in rows]
+    assert unknowns[1] > 1.8 * unknowns[0]  # twice the spans, about twice the unknowns
+    assert "Least-squares lines: ms/step =" in text

@@ -23,6 +23,9 @@ RAILCAT = str(Path(sys.executable).with_name("railcat"))
 # one span of seed-300 (with the vehicle and track), evaluated there: ~1150 steps
 SEED_SHORT = ["seed-300", "--set", "simulation.end_position=48.0",
               "--set", "evaluation.first_span=1", "--set", "evaluation.last_span=1"]
+# the runs that are interrupted or lose a node: three spans, about 3500 steps, seconds long
+SEED_LONG = ["seed-300", "--set", "simulation.end_position=144.0",
+             "--set", "evaluation.first_span=1", "--set", "evaluation.last_span=1"]
 TIMEOUT_S = 2.0  # --partner-timeout of the failure tests
 
 
@@ -132,7 +135,7 @@ def test_partner_refuses_a_gap(tmp_path):
 
 
 def _start_graph(out, extra=()):
-    proc = subprocess.Popen([RAILCAT, "run", *SEED_SHORT, "--graph", "--quiet", "--out",
+    proc = subprocess.Popen([RAILCAT, "run", *SEED_LONG, "--graph", "--quiet", "--out",
                              str(out), "--partner-timeout", str(TIMEOUT_S), *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     launcher = psutil.Process(proc.pid)
@@ -150,7 +153,7 @@ def _start_graph(out, extra=()):
             if module in cmd:
                 children[role] = c
     assert set(children) == {"catenary", "vehicle_track", "coupler"}
-    time.sleep(1.5)  # well inside the ~1150 steps
+    time.sleep(1.5)  # well inside the ~3500 steps
     return proc, children
 
 

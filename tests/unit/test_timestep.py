@@ -54,23 +54,64 @@ def test_factor_of_a_block_solves_the_block():
     np.testing.assert_allclose(x, spla.spsolve(A[p:q, p:q].tocsc(), b), rtol=1e-12, atol=1e-12)
 
 
-@pytest.mark.parametrize("step", [1e-9, 1e-7, 1e-4])
-def test_element_update_reproduces_the_offsets(step):
-    """From an exact evaluation, move the ends by ``step`` m and solve again: the closed form at
-    the returned forces gives back the offsets (1e-9 m takes the one-step path, 1e-4 m Newton)."""
-    L0, w, EA = np.array([0.25]), np.array([13.2]), np.array([1.8e7])
+ELEMENT = (np.array([0.25]), np.array([13.2]), np.array([1.8e7]))  # contact wire, 0.25 m
+TOL, FTOL = 1.4e-11, 1e-4  # m, N: en50318-2002-300's offset tolerance, 1e-2 of 0.01 N
+
+
+def _element_after(step_axial, step_across, seed=0):
+    """An exact evaluation of a contact-wire element, its ends then moved along and across."""
+    L0, w, EA = ELEMENT
     F0 = np.array([[-20000.0, 0.0, 0.5 * 13.2 * 0.25 + 3.0]])
     lin = cable.linearisation(F0, L0, w, EA)
     l0 = cable.offsets(F0, L0, w, EA)[0]
-    l_new = l0 + step * np.array([0.3, 0.0, 1.0])
+    n = l0 / np.linalg.norm(l0)
+    t = np.cross(n, [0.0, 1.0, 0.0])
+    return F0, lin, l0 + step_axial * n + step_across * t / np.linalg.norm(t)
+
+
+def _force_error(F, l):
+    """K(F) (l(F) - l): how far the element's forces are from those of the offsets l [N]."""
+    L0, w, EA = ELEMENT
+    lF, G, _ = cable.flexibility(F, L0, w, EA)
+    return np.abs(np.linalg.solve(G[0], lF[0] - l))
+
+
+@pytest.mark.parametrize("axial, across, path", [
+    (1e-9, 1e-9, 0),  # a tiny move: the one-step update
+    (1e-7, 0.0, 0),  # the tension changes by ~7 N: linear in it, still one step
+    (1e-7, 1e-7, 0),  # and turns a little
+    (1e-7, 1e-5, 1),  # a rotation of 4e-5 rad with it: evaluated anew
+    (1e-4, 1e-4, 1)])  # a large move: Newton
+def test_element_update_gives_the_forces_of_the_offsets(axial, across, path):
+    """The forces returned reproduce the offsets asked for, by the closed form of seed Eq. 1,
+    to within the force tolerance of the one-step update (or the Newton tolerance)."""
+    L0, w, EA = ELEMENT
+    F0, lin, l_new = _element_after(axial, across)
     F = F0.copy()
-    tol = 1.4e-11
-    code = cable._update(*l_new, L0[0], w[0], EA[0], F, 0, lin, tol, 50)
-    assert code == (0 if step < 1e-8 else 1)
-    np.testing.assert_allclose(cable.offsets(F, L0, w, EA)[0], l_new, rtol=0, atol=tol)
+    code = cable._update(*l_new, L0[0], w[0], EA[0], F, 0, lin, TOL, FTOL, 50)
+    assert code == path
+    err = _force_error(F, l_new)
+    assert np.max(err) <= (FTOL if code == 0 else EA[0] / L0[0] * TOL)
     if code == 1:  # the table now holds an exact evaluation near the answer
         np.testing.assert_allclose(lin[0, 3:6], cable.offsets(lin[:1, :3], L0, w, EA)[0],
                                    rtol=0, atol=1e-15)
+
+
+def test_every_accepted_one_step_update_is_within_its_force_tolerance():
+    """Moves of all sizes and directions: whenever the one-step update is accepted, the
+    closed form says its forces are within the force tolerance."""
+    L0, w, EA = ELEMENT
+    rng = np.random.default_rng(7)
+    accepted = 0
+    for _ in range(400):
+        F0, lin, _ = _element_after(0.0, 0.0)
+        l_new = cable.offsets(F0, L0, w, EA)[0] + 10 ** rng.uniform(-10, -5) * rng.normal(
+            size=3) * np.array([1.0, 1.0, 1.0])
+        F = F0.copy()
+        if cable._update(*l_new, L0[0], w[0], EA[0], F, 0, lin, TOL, FTOL, 50) == 0:
+            accepted += 1
+            assert np.max(_force_error(F, l_new)) <= FTOL
+    assert 50 < accepted < 400  # both paths were taken
 
 
 def _moved(c, seed=3, scale=2e-4):

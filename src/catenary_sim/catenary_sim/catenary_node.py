@@ -4,8 +4,8 @@
 
 Answers the coupler's requests (``contact_coupler.graph.protocol``) with calls of
 ``contact_coupler.ends.CatenaryEnd``: the impedance trial, a trial under a given force, and the
-commit, whose reply carries the support uplift, the trials and Newton iterations so far and,
-when asked, the deformed node table.
+commit, whose reply carries the support uplift, the trials and Newton iterations (all, and on
+the window) so far and, when asked, the deformed node table.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ class CatenaryHandler:
             return self.end.trial(t, fc, x)
         if kind == COMMIT:
             uplift, nodes = self.end.commit(bool(p[0]))
-            counts = (self.end.trials, self.end.newton_iterations)
+            counts = self.end.counts()
             return [*uplift, *counts] if nodes is None else [*uplift, *counts, *nodes.ravel()]
         raise KeyError(kind)
 

@@ -49,12 +49,17 @@ class CatenaryEnd:
         cat.start(static_contact_force(s), x0)
         self.z_wire0 = cat.contact_wire_z(x0)
         self.n_supports = cat.mesh.cw_supports.size
-        self.trials = 0  # catenary trials so far, and their Newton iterations
+        self.trials = 0  # catenary trials so far, their Newton iterations, the local ones
         self.newton_iterations = 0
+        self.local_iterations = 0
 
     def _count(self) -> None:
         self.trials += 1
         self.newton_iterations += self.catenary.iterations
+        self.local_iterations += self.catenary.local_iterations
+
+    def counts(self) -> tuple[int, int, int]:
+        return self.trials, self.newton_iterations, self.local_iterations
 
     def layout(self) -> LineLayout:
         return layout_of(self.catenary)

@@ -80,9 +80,9 @@ class InProcessTransport:
         uplift, nodes = self.cat_end.commit(geometry)
         return uplift, self.veh_end.commit(t_next, contact_force), nodes
 
-    def newton_counts(self) -> tuple[int, int]:
-        """(catenary trials, their Newton iterations) so far."""
-        return self.cat_end.trials, self.cat_end.newton_iterations
+    def newton_counts(self) -> tuple[int, int, int]:
+        """(catenary trials, their Newton iterations, those on the window only) so far."""
+        return self.cat_end.counts()
 
 
 @dataclass
@@ -210,10 +210,11 @@ def run(s: Scenario, progress=None, observers=(), link=None) -> RunResult:
     elif inside.any():
         warnings.append("the run stopped inside the evaluation window: no statistics")
     sim_s = done * dt
-    trials, newton_its = link.newton_counts()
+    trials, newton_its, local_its = link.newton_counts()
     run_info = dict(sim_s=sim_s, wall_s=wall, rtf=sim_s / wall if wall > 0 else 0.0,
                     steps=done, iterations_mean=float(it[1:m].mean()) if done else 0.0,
                     newton_iterations_mean=newton_its / trials if trials else 0.0,
+                    newton_local_mean=local_its / trials if trials else 0.0,
                     ms_per_step=1e3 * step_wall / done if done else 0.0,
                     peak_memory_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
                     speed_ratio=ratio,

@@ -171,20 +171,30 @@ def _inv_sym3(a, b, c, d, e, f):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _update(l0, l1, l2, L0, w, EA, F, k, lin, tol, max_iter):
+def _update(l0, l1, l2, L0, w, EA, F, k, lin, tol, ftol, max_iter):
     """Forces of element k for the offsets (l0, l1, l2), into ``F[k]``. Returns 0 (one step
     from the last evaluation), 1 (evaluated anew: ``lin[k]`` changed) or -1 (no convergence).
 
     Laid out by element (``F``: (n, 3), ``lin``: (n, 12)): one element's numbers are adjacent
     in memory. ``lin[k] = (Fp (3), lp (3), Kp (6))`` is the element's last exact evaluation:
-    forces ``Fp``, their offsets ``lp = l(Fp)`` and ``Kp = G(Fp)^-1`` (k00, k01, k02, k11, k12, k22).
-    First the Newton step from that point, ``F = Fp + Kp (l - lp)``, without evaluating the
-    element again; it is accepted by the rule of ``_newton`` (estimated error
-    ``|l - lp| |F - Fp| / H <= tol / 10``). In a time step most elements move so little that
-    this holds, and an element then costs a 3x3 product instead of the logarithm, square roots
-    and divisions of seed Eq. 1 and 3. Otherwise ``_newton``'s iteration runs from that step
-    (or, if the step would change the forces by more than half, from the warm start ``F[k]``),
-    and its last evaluation replaces ``lin[k]``."""
+    forces ``Fp``, their offsets ``lp = l(Fp)`` and ``Kp = G(Fp)^-1`` (k00, k01, k02, k11,
+    k12, k22). First the Newton step from that point, ``F = Fp + Kp (l - lp)``, without
+    evaluating the element again. It is accepted when its error is small enough by either of
+    two estimates:
+
+    - ``_newton``'s rule on the offsets, ``|l - lp| |F - Fp| / H <= tol / 10``;
+    - on the forces, for a taut element with little sag (``w L0 <= 1e-3 T``): there
+      ``l(F) = -(L0/T + L0/EA) F`` up to the sag, linear in the tension, so the step's error
+      comes from the rotation. With ``dF = F - Fp`` split into ``dF_a`` along ``Fp`` and
+      ``dF_t`` across it, the offsets are off by about ``L0 |dF_a| |dF_t| / T^2`` across the
+      element (stiffness ``T / L0``) and ``L0 |dF_t|^2 / (2 T^2)`` along it (``EA / L0``):
+      force errors ``|dF_a| |dF_t| / T + EA |dF_t|^2 / (2 T^2) <= ftol``.
+
+    In a time step most elements move so little that this holds, and an element then costs a
+    3x3 product instead of the logarithm, square roots and divisions of seed Eq. 1 and 3.
+    Otherwise ``_newton``'s iteration runs from that step (or, if the step would change the
+    forces by more than half, from the warm start ``F[k]``), and its last evaluation replaces
+    ``lin[k]``."""
     r0, r1, r2 = l0 - lin[k, 3], l1 - lin[k, 4], l2 - lin[k, 5]
     d0 = lin[k, 6] * r0 + lin[k, 7] * r1 + lin[k, 8] * r2
     d1 = lin[k, 7] * r0 + lin[k, 9] * r1 + lin[k, 10] * r2
@@ -195,6 +205,13 @@ def _update(l0, l1, l2, L0, w, EA, F, k, lin, tol, max_iter):
     if rmax * rmax * dd <= 0.01 * tol * tol * (F1 * F1 + F2 * F2):
         F[k, 0], F[k, 1], F[k, 2] = F1, F2, F3
         return 0
+    T2 = lin[k, 0] ** 2 + lin[k, 1] ** 2 + lin[k, 2] ** 2
+    if w * L0 * w * L0 <= 1e-6 * T2:
+        da = (d0 * lin[k, 0] + d1 * lin[k, 1] + d2 * lin[k, 2]) / np.sqrt(T2)
+        dt2 = max(dd - da * da, 0.0)
+        if abs(da) * np.sqrt(dt2 / T2) + 0.5 * EA * dt2 / T2 <= ftol:
+            F[k, 0], F[k, 1], F[k, 2] = F1, F2, F3
+            return 0
     # that step is still the better start for Newton (its error is of second order), unless
     # it is a large one
     if dd > 0.25 * (lin[k, 0] ** 2 + lin[k, 1] ** 2 + lin[k, 2] ** 2):

@@ -60,6 +60,9 @@ DYNAMIC_TOL = 1e-2
 # m: a Newton increment this small means the iterate no longer moves (round-off floor)
 INCREMENT_FLOOR = 1e-13
 DYNAMIC_MAX_ITER = 25
+# the force error allowed to a cable element's one-step update (cable._update), as a fraction
+# of the force tolerance: the same 1e-2 that the offset tolerance below gives the stiff axis
+CABLE_FORCE_FRACTION = 1e-2
 # slots for the Woodbury columns of slack droppers (a few per span go slack near the
 # pantograph; more than this many slack at once stops the run with a clear message)
 DROPPER_SLOTS = 256
@@ -474,7 +477,8 @@ class Catenary:
                      np.ascontiguousarray(self._lin[1][moving]), self._lin[2][moving],
                      self._lin[3], self._lin[4])
         self._coef = (float(dt), float(b), float(gm), float(hht_alpha), float(a),
-                      float(params.rayleigh_beta), float(self._cable_tol))
+                      float(params.rayleigh_beta), float(self._cable_tol),
+                      CABLE_FORCE_FRACTION * force_tol)
         self._dofs = (self.free.astype(np.int64), np.asarray(m.fixed, np.int64))
         self._ctl = (float(force_tol), DYNAMIC_MAX_ITER, INCREMENT_FLOOR)
         self._fac = (self._lu.L, self._lu.dinv)

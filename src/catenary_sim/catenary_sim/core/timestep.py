@@ -84,7 +84,8 @@ def residual(x, state, out, cab, drop, lin, coef, contact, dofs, F, flin, R, N, 
     tangents (k00, k01, k02, k11, k12, k22); ``drop = (TB, L0, EA, Kd0)`` alike (top, bottom);
     ``lin = (stencil DOFs (k, 3), c (k, 3), w (k,), spring DOFs, spring k)``,
     ``K_lin = sum w c c^T + diag(k)``;
-    ``coef = (dt, beta, gamma, alpha, rayleigh_alpha, rayleigh_beta, cable_tol)``;
+    ``coef = (dt, beta, gamma, alpha, rayleigh_alpha, rayleigh_beta, cable_tol, cable_ftol)``:
+    the cable elements' offset tolerance [m] and force tolerance of ``cable._update`` [N];
     ``contact = (za, zb, Na, Nb, fc, impedance, z0, k_c)`` with ``za``, ``zb`` the z DOFs.
     ``a`` and ``v`` must be 0 on the fixed DOFs (they never move); ``w`` is scratch.
 
@@ -97,7 +98,7 @@ def residual(x, state, out, cab, drop, lin, coef, contact, dofs, F, flin, R, N, 
     IJ, L0, w, EA, KF0 = cab
     TB, dL0, dEA, Kd0 = drop
     st_dof, st_c, st_w, sp_dof, sp_k = lin
-    dt, beta, gamma, alpha, ray_a, ray_b, ctol = coef
+    dt, beta, gamma, alpha, ray_a, ray_b, ctol, cftol = coef
     za, zb, Na, Nb, fc, impedance, z0, kc = contact
     lo, hi, k_lo, k_hi = rng
     c1 = 1.0 / (beta * dt * dt)
@@ -121,7 +122,7 @@ def residual(x, state, out, cab, drop, lin, coef, contact, dofs, F, flin, R, N, 
         if not (inp or inq):
             continue
         code = _update(x[q0] - x[p0], x[q1] - x[p1], x[q2] - x[p2], L0[k], w[k], EA[k], F, k,
-                       Flin, ctol, 50)
+                       Flin, ctol, cftol, 50)
         if code == 1 and mark[k] == 0:
             mark[k] = 1
             log[n_log[0]] = k

@@ -65,7 +65,7 @@ class RosTransport:
         self.exchanges = 0  # round trips (parallel requests count once)
         self.exchange_s = 0.0  # wall time spent in them
         self._next_head = None
-        self._newton = (0, 0)  # the catenary's trials and Newton iterations, from its commits
+        self._newton = (0, 0, 0)  # the catenary's trials, Newton iterations, local ones
         self.lost = set()  # partners that went silent
         self._wait_ready(startup_timeout_s)
 
@@ -197,16 +197,17 @@ class RosTransport:
         cat = out["catenary"]
         n = self.n_supports
         uplift = cat[:n].copy()
-        self._newton = (int(cat[n]), int(cat[n + 1]))
-        nodes = cat[n + 2:].reshape(-1, 3).copy() if geometry else None
+        self._newton = (int(cat[n]), int(cat[n + 1]), int(cat[n + 2]))
+        nodes = cat[n + 3:].reshape(-1, 3).copy() if geometry else None
         veh = out["vehicle_track"]
         self._next_head = (t_after, veh[0], veh[1])
         if self.clock.get_subscription_count():  # a publish costs ~0.2 ms: only if heard
             self.clock.publish(_clock(t_next))
         return uplift, (unflatten(veh[2:]) if veh.size > 2 else None), nodes
 
-    def newton_counts(self) -> tuple[int, int]:
-        """(catenary trials, their Newton iterations) up to the last commit."""
+    def newton_counts(self) -> tuple[int, int, int]:
+        """(catenary trials, their Newton iterations, those on the window) up to the last
+        commit."""
         return self._newton
 
     def stop(self) -> dict:

@@ -5,24 +5,31 @@
 Every case runs in its own child process (``sys.executable -c``), pinned to one core with
 ``os.sched_setaffinity`` and with ``OPENBLAS_NUM_THREADS = OMP_NUM_THREADS = MKL_NUM_THREADS = 1``
 in its environment, so that numpy's BLAS starts single-threaded. The child runs the scenario
-through the facade (``simulation.run``), counts the catenary's Newton iterations by wrapping
-``Catenary.trial`` (sum of ``iterations`` over the calls), reads its peak resident set size
-from ``getrusage`` (KiB on Linux) and prints one JSON line, which the parent parses. At most
-two children run at a time, each on a core of its own.
+through the facade (``simulation.run``), takes the Newton iterations per catenary trial from
+the run's statistics, reads its peak resident set size from ``getrusage`` (KiB on Linux) and
+prints one JSON line, which the parent parses. At most two children run at a time, each on a
+core of its own.
 
-After the cases, the profile case runs a short stretch of ``en50318-2002-300`` twice in one
-pinned child, with no other benchmark child running: once plain, for the uncontended step time,
-and once under cProfile, for where that time goes. The report's "what would close the gap"
-estimate applies the profile's shares of the stepping time to the plain step time. Each child
-also reports its CPU time over its wall time: below 100 % its core ran other processes too.
+The reference: the targets of BENCHMARKS.md are set against the code before the compiled time
+step (commit ``REFERENCE_COMMIT``). Its ``src/`` is taken from git (``git archive``) into a
+temporary directory and the same scenarios run on it, in children of this very invocation
+(its own bench child, on ``PYTHONPATH``), after a short warm-up that compiles its kernels: the
+ratios of the report are measured on the same machine at the same time. Without the commit
+(a shallow clone) the report says so and shows no reference.
+
+After the cases: the line-length study (``en50318-2002-300``'s line repeated to more spans,
+the same stretch simulated on each), then the profile case alone: a stretch of
+``en50318-2002-300`` plain, for the uncontended step time, under cProfile, and the compiled
+parts of one step timed on a captured state (a global and a local residual evaluation, a
+global and a local solve), which with the counts of the run split the step's time.
 
 Then the sections of ``reports.sections.MODULES`` run one at a time, alone: the ROS 2 graph
 against the in-process run, the cost of recording and the viewer, the sweep throughput.
 
-Full run: the built-in scenarios over their whole line (about 10^4 steps each, minutes
-apiece) plus the profile. ``--quick``: ``en50318-2002-250`` over the short stretch plus the
-profile, well under a minute. The report goes to ``BENCHMARKS.md`` in the repository root (the
-nearest parent of this file holding a ``Makefile``) unless ``--out`` says otherwise.
+Full run: the built-in scenarios over their whole line plus the rest above. ``--quick``:
+``en50318-2002-250`` over the short stretch, a shorter reference and line-length study, and the
+profile. The report goes to ``BENCHMARKS.md`` in the repository root (the nearest parent of this
+file holding a ``Makefile``) unless ``--out`` says otherwise.
 Exit status: 0 written; 1 a case failed (a child crashed, or the report could not be
 written: nothing written; a run diverged: written, with the failure stated); 2 a bad command
 line.
@@ -38,32 +45,41 @@ import platform
 import queue
 import subprocess
 import sys
+import tempfile
 import time
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
 
-from . import sections
+from . import REFERENCE_COMMIT, sections
 
 TARGET_SCENARIO = "en50318-2002-300"
 TARGET_RTF = 1.0  # acceptance: real time on one core with the full nonlinear model
 # the vehicle-track subsystem alone: 1 km at 300 km/h on the seed's track (harmonic dips)
-VT_SCENARIO, VT_DISTANCE, VT_TARGET_RTF = "seed-300-harmonic", 1000.0, 2.0
+VT_SCENARIO, VT_DISTANCE, VT_TARGET_RTF = "seed-300-harmonic", 1000.0, 10.0
 COUPLED_SCENARIO = "seed-300"  # the whole system; target real-time factor >= 1
+NEWTON_TARGET = 1.5  # Newton iterations per catenary trial (mean)
+MEMORY_TARGET_MIB = 300.0  # peak memory of the default run
 QUICK_SCENARIO = "en50318-2002-250"
 # The fourth 60 m span of the EN 50318 lines: 0.72 s at 300 km/h, 0.86 s at 250 km/h.
 SHORT_STRETCH = {"simulation.start_position": 180.0, "simulation.end_position": 240.0,
                  "evaluation.first_span": 4, "evaluation.last_span": 4}
+REFERENCE_SCENARIOS = (TARGET_SCENARIO, COUPLED_SCENARIO)
+# line-length study: en50318-2002-300 with this many 60 m spans, the third span simulated
+SCALING_SPANS, QUICK_SCALING_SPANS = (5, 10, 20, 40), (5, 10)
+# the reference's first run, which compiles its numba kernels: a short line, one span
+WARM_UP = {"catenary.n_spans": 3, "simulation.start_position": 60.0,
+           "simulation.end_position": 120.0, "evaluation.first_span": 2,
+           "evaluation.last_span": 2}
+SCALING_STRETCH = {"simulation.start_position": 120.0, "simulation.end_position": 180.0,
+                   "evaluation.first_span": 3, "evaluation.last_span": 3}
 _PACKAGES = ("catenary_sim", "vehicle_track_sim", "contact_coupler")
 THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 MAX_PARALLEL = 2
 FULL_CORE_SHARE = 0.95  # CPU time / wall time of a child below which its core was shared
 PROFILE_TOP = 12
-# Assumed, not measured: compiled code (one fused loop per element or vector instead of a chain
-# of numpy temporaries) doing the vector algebra of Catenary.trial, and the cable kernel where
-# it is still numpy, in this fraction of their present time.
-COMPILED_FRACTION = 0.10
+COMPONENT_REPEATS = 30  # timings of each compiled part on the captured state
 
 _CHILD_BOOT = ("import os, sys; os.sched_setaffinity(0, {int(sys.argv[1])}); "
                "from contact_coupler.reports.bench import _child; _child(sys.argv[2])")
@@ -85,8 +101,14 @@ def main(argv: list[str] | None = None) -> int:
 
     if args.quick:
         cases = [_job("case", QUICK_SCENARIO, SHORT_STRETCH)]
+        ref_cases = [_job("case", QUICK_SCENARIO, SHORT_STRETCH)]
+        spans = QUICK_SCALING_SPANS
     else:
         cases = [_job("case", name, {}) for name, _ in list_scenarios()]
+        ref_cases = [_job("case", name, {}) for name in REFERENCE_SCENARIOS]
+        spans = SCALING_SPANS
+    scaling = [_job("case", TARGET_SCENARIO, {**SCALING_STRETCH, "catenary.n_spans": n})
+               for n in spans]
     cpus = sorted(os.sched_getaffinity(0))
     workers = min(MAX_PARALLEL, len(cpus))
     started = datetime.now(timezone.utc)
@@ -96,7 +118,18 @@ def main(argv: list[str] | None = None) -> int:
         print(f"railcat bench: {len(cases)} case(s), {workers} at a time, each pinned to one "
               f"of cores {', '.join(map(str, cpus[:workers]))}; then the profile alone",
               flush=True)
-        results = _run_jobs(cases, cpus[:workers])
+        with tempfile.TemporaryDirectory(prefix="railcat-reference-") as tmp:
+            ref_path, ref_note = _reference_tree(Path(tmp))
+            if ref_path is not None:
+                ref_cases = [dict(j, pythonpath=ref_path) for j in ref_cases]
+                warm = _job("case", TARGET_SCENARIO, WARM_UP)
+                _run_jobs([dict(warm, pythonpath=ref_path)], cpus[:1])  # compiles its kernels
+            else:
+                ref_cases = []
+            done = _run_jobs(cases + ref_cases + scaling, cpus[:workers])
+        results = done[:len(cases)]
+        reference = done[len(cases):len(cases) + len(ref_cases)]
+        scaled = done[len(cases) + len(ref_cases):]
         vt = _run_jobs([_job("vehicle_track", VT_SCENARIO, {})], cpus[:1])[0]
         # alone, so that its step time is also the uncontended reference
         prof = _run_jobs([_job("profile", TARGET_SCENARIO, SHORT_STRETCH)], cpus[:1])[0]
@@ -112,6 +145,7 @@ def main(argv: list[str] | None = None) -> int:
         command = "railcat bench" + (" --quick" if args.quick else "")
         text = render(results, prof, command=command, started=started, cpus=cpus,
                       workers=workers, load=load, commit=_git_commit(), vt_case=vt,
+                      reference=(reference, ref_note), scaling=scaled,
                       extra_sections=extra)
         out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text(text, encoding="utf-8")
@@ -168,6 +202,21 @@ def _git_commit() -> str:
     return commit + (", with uncommitted changes under src/" if dirty.stdout.strip() else "")
 
 
+def _reference_tree(tmp: Path) -> tuple[str | None, str]:
+    """``src/`` of ``REFERENCE_COMMIT`` extracted under ``tmp``: (its three package
+    directories as a ``PYTHONPATH``, or None, and a note for the report)."""
+    try:
+        root = str(repo_root())
+        archive = subprocess.run(["git", "-C", root, "archive", REFERENCE_COMMIT, "src"],
+                                 capture_output=True, timeout=120, check=True).stdout
+        subprocess.run(["tar", "-x", "-C", str(tmp)], input=archive, check=True, timeout=120)
+    except (OSError, subprocess.SubprocessError, BenchError) as e:
+        return None, (f"the reference commit {REFERENCE_COMMIT} could not be taken from git "
+                      f"({type(e).__name__}; a shallow clone has no history): no reference")
+    return (os.pathsep.join(str(tmp / "src" / pkg) for pkg in _PACKAGES),
+            f"commit {REFERENCE_COMMIT} (the code before the compiled time step), from git")
+
+
 def _job(kind: str, scenario: str, overrides: dict) -> dict:
     return {"kind": kind, "scenario": scenario, "overrides": overrides}
 
@@ -199,6 +248,9 @@ def _run_jobs(jobs: list[dict], cpus: list[int]) -> list[dict]:
 
 def _launch(job: dict, cpu: int) -> dict:
     env = dict(os.environ, **{var: "1" for var in THREAD_VARS})
+    job = dict(job)
+    if "pythonpath" in job:  # the reference's packages come first on the path
+        env["PYTHONPATH"] = job.pop("pythonpath")
     proc = subprocess.run([sys.executable, "-c", _CHILD_BOOT, str(cpu), json.dumps(job)],
                           env=env, capture_output=True, text=True)
     lines = proc.stdout.strip().splitlines()
@@ -221,27 +273,6 @@ def _child(job_text: str) -> None:
     print(json.dumps(result, default=float), flush=True)
 
 
-@contextmanager
-def _counting_trials():
-    """Wrap ``Catenary.trial`` to count its calls and their Newton iterations."""
-    from catenary_sim.core.model import Catenary
-
-    original = Catenary.trial
-    count = {"trials": 0, "newton": 0}
-
-    def trial(self, *args, **kwargs):
-        out = original(self, *args, **kwargs)
-        count["trials"] += 1
-        count["newton"] += self.iterations
-        return out
-
-    Catenary.trial = trial
-    try:
-        yield count
-    finally:
-        Catenary.trial = original
-
-
 def _measure(name: str, overrides: dict, profile: bool) -> dict:
     import resource
 
@@ -254,15 +285,14 @@ def _measure(name: str, overrides: dict, profile: bool) -> dict:
     s = load_scenario(name, overrides)
     source = _loaded_source()
     cpu0 = time.process_time()
-    with _counting_trials() as count:
-        result = run(s)
+    result = run(s)
     cpu_s = time.process_time() - cpu0
     peak_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     out = {"scenario": s.name, "overrides": overrides,
            "stretch_m": [s.simulation.start_position, s.simulation.end_position],
            "dt": s.simulation.time_step, "run": result.run, "failure": result.failure,
-           "trials": count["trials"],
-           "newton_per_trial": count["newton"] / count["trials"] if count["trials"] else 0.0,
+           "newton_per_trial": result.run["newton_iterations_mean"],
+           "local_per_trial": result.run["newton_local_mean"],
            "peak_rss_mib": peak_kib / 1024.0, "cpu_s": cpu_s, "source": source,
            "cpus": sorted(os.sched_getaffinity(0)),
            "threads": {var: os.environ.get(var) for var in THREAD_VARS},
@@ -327,67 +357,96 @@ def _blas(np, scipy) -> dict:
 
 
 def _profile(s) -> dict:
-    """cProfile of one run of ``s``: the top functions and the time of each part of a step."""
+    """cProfile of one run of ``s`` (the top functions), and the compiled parts of a step
+    timed on a state captured mid-run (``_components``)."""
     import cProfile
     import pstats
 
-    from catenary_sim.core import cable
-    from catenary_sim.core.model import BandedCholesky, Catenary
-
     from .. import simulation
 
-    trial = Catenary.trial  # the unwrapped method: its code object names its profile entry
     profiler = cProfile.Profile()
-    with _counting_trials() as count:
-        result = profiler.runcall(simulation.run, s)
+    result = profiler.runcall(simulation.run, s)
     st = pstats.Stats(profiler)
-
-    def entry(fn) -> tuple[int, float, float]:
-        code = fn.__code__
-        _, nc, tt, ct, _ = st.stats.get((code.co_filename, code.co_firstlineno, code.co_name),
-                                         (0, 0, 0.0, 0.0, None))
-        return nc, tt, ct
-
-    matvec = [v for k, v in st.stats.items() if k[0] == "~" and "csr_matvec" in k[2]]
-    mv_calls, mv_time = sum(v[1] for v in matvec), sum(v[2] for v in matvec)
-    kernel, compiled = _module_time(st, cable)
-    solve_calls, _, solve = entry(BandedCholesky.solve)
-    if_calls, _, if_time = entry(Catenary.internal_forces)
-    trial_calls, _, trial_time = entry(trial)
-    _, _, setup = entry(simulation.build)
-    total = st.total_tt
+    _, _, setup = st.stats.get(_key(simulation.build), (0, 0, 0.0, 0.0, None))[:3]
     names = _qualified_names()
     top = sorted(st.stats.items(), key=lambda kv: kv[1][2], reverse=True)[:PROFILE_TOP]
     return {
-        "run": result.run, "failure": result.failure, "total_s": total, "setup_s": setup,
-        "trials": count["trials"],
-        "newton_per_trial": count["newton"] / count["trials"] if count["trials"] else 0.0,
-        "parts_s": {"kernel": kernel, "solve": solve, "matvec": mv_time,
-                    "trial_rest": max(trial_time - kernel - solve - mv_time, 0.0),
-                    "other": max(total - setup - trial_time, 0.0)},
-        "kernel_compiled": compiled >= 0.5 * kernel,
-        "calls": {"solve": solve_calls, "internal_forces": if_calls, "matvec": mv_calls,
-                  "trial": trial_calls},
-        "per_call_us": {"solve": _us(solve, solve_calls), "internal_forces": _us(if_time, if_calls),
-                        "matvec": _us(mv_time, mv_calls), "kernel": _us(kernel, if_calls)},
+        "run": result.run, "failure": result.failure, "total_s": st.total_tt, "setup_s": setup,
+        "components_us": _components(s),
         "top": [{"function": names.get(k) or _label(k), "calls": v[1], "tottime_s": v[2]}
                 for k, v in top],
     }
 
 
-def _module_time(st, module) -> tuple[float, float]:
-    """Time spent in ``module``'s functions (and what they call) when called from outside it,
-    and the part of that in functions compiled by numba (dispatchers keep ``py_func``)."""
-    path = module.__file__
-    inside = total = compiled = 0.0
-    for (file, _, name), (_, _, tt, _, callers) in st.stats.items():
-        if file != path:
-            continue
-        inside += tt
-        total += sum(edge[3] for caller, edge in callers.items() if caller[0] != path)
-        if hasattr(getattr(module, name, None), "py_func"):
-            compiled += tt
-    return total, min(compiled, inside)
+def _key(fn) -> tuple[str, int, str]:
+    code = fn.__code__
+    return code.co_filename, code.co_firstlineno, code.co_name
+
+
+def _components(s) -> dict:
+    """The compiled parts of one Newton iteration, each timed ``COMPONENT_REPEATS`` times on
+    the arguments of a trial captured 400 steps into a run of ``s`` (on copies, so that every
+    repeat does the same work): the residual of the whole line at the predictor, of the window
+    around the pantograph, and the global and the window's banded solves [µs, medians]."""
+    import numpy as np
+
+    from catenary_sim.core import model, timestep
+
+    from .. import simulation
+
+    captured = {}
+    original = model.newton
+
+    def capture(*args):
+        if "args" not in captured and len(captured.setdefault("calls", [])) >= 400:
+            captured["args"] = tuple(a.copy() if isinstance(a, np.ndarray) else
+                                     tuple(b.copy() if isinstance(b, np.ndarray) else b
+                                           for b in a) if isinstance(a, tuple) else a
+                                     for a in args)
+        captured["calls"].append(1)
+        return original(*args)
+
+    model.newton = capture
+    try:
+        simulation.run(s)
+    finally:
+        model.newton = original
+    (x, state, out, cab, drop, lin, coef, contact, dofs, F, flin, work, wood, fac, window,
+     ctl) = captured["args"]
+    R, N = work[0], work[1]
+    lo, hi, k_lo, k_hi = window[4:8]
+    nf = dofs[0].size
+
+    def residual(rng):
+        return lambda: timestep.residual(x.copy(), state, out, cab, drop, lin, coef, contact,
+                                         dofs, F.copy(), tuple(a.copy() for a in flin), R, N,
+                                         rng)
+
+    def copies():
+        return x.copy(), F.copy(), tuple(a.copy() for a in flin)
+
+    y = np.random.default_rng(0).standard_normal(nf)
+    yw = y[window[2]:window[3]].copy()
+    parts = {"residual_global": residual((0, x.size, 0, nf)),
+             "residual_window": residual((lo, hi, k_lo, k_hi)),
+             "solve_global": lambda: timestep._solve_rows(fac[0], fac[1], y, y.copy()),
+             "solve_window": lambda: timestep._solve_rows(window[0], window[1], yw, yw.copy()),
+             "copies": copies}
+    times = {}
+    for name, fn in parts.items():
+        fn()
+        samples = []
+        for _ in range(COMPONENT_REPEATS):
+            t0 = time.perf_counter()
+            fn()
+            samples.append(time.perf_counter() - t0)
+        times[name] = 1e6 * float(np.median(samples))
+    for name in ("residual_global", "residual_window"):  # each repeat copies its inputs
+        times[name] = max(times[name] - times["copies"], 0.0)
+    times.pop("copies")
+    times["unknowns"] = nf
+    times["window_unknowns"] = window[3] - window[2]
+    return times
 
 
 def _qualified_names() -> dict[tuple[str, int, str], str]:
@@ -450,7 +509,8 @@ def _status(rtf: float) -> str:
 
 def render(cases: list[dict], prof_case: dict, *, command: str, started: datetime,
            cpus: list[int], workers: int, load: list[float], commit: str,
-           vt_case: dict | None = None, extra_sections: list[list[str]] = ()) -> str:
+           vt_case: dict | None = None, reference: tuple[list[dict], str] = ([], ""),
+           scaling: list[dict] = (), extra_sections: list[list[str]] = ()) -> str:
     """The text of BENCHMARKS.md from the children's results (``load``: the 1-minute load
     average before and after the runs)."""
     first = cases[0]
@@ -482,8 +542,9 @@ def render(cases: list[dict], prof_case: dict, *, command: str, started: datetim
         + _concurrency(cases, workers) + " The profile ran afterwards, alone, on core "
         f"{prof_case['cpus'][0]}. Wall time covers building the line (mesh, shape finding, "
         "static solve, factorisation) and the time stepping; ms per step covers the stepping "
-        "only. Coupling iterations are catenary trials per step; Newton iterations are counted "
-        "per catenary trial. Peak memory is the child's maximum resident set size "
+        "only. Coupling iterations are catenary trials per step; Newton iterations (residual "
+        "evaluations) are counted per catenary trial; unknowns are the catenary's free DOFs. "
+        "Peak memory is the child's maximum resident set size "
         "(`getrusage`), interpreter and libraries included. CPU share is the child's CPU time "
         "over its wall time: below 100 % the pinned core was also running other processes. "
         "The real-time factor on CPU time (simulated time over the child's CPU time) is what "
@@ -504,7 +565,7 @@ def render(cases: list[dict], prof_case: dict, *, command: str, started: datetim
         "## Time per scenario",
         "",
         "| scenario | stretch [m] | simulated [s] | wall [s] | real-time factor "
-        "| RTF on CPU time | ms/step | coupling it./step | Newton it./trial | DOFs "
+        "| RTF on CPU time | ms/step | coupling it./step | Newton it./trial | unknowns "
         "| peak RSS [MiB] | CPU share [%] |",
         "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
@@ -517,16 +578,18 @@ def render(cases: list[dict], prof_case: dict, *, command: str, started: datetim
             f"| {name} | {r['stretch_m'][0]:g}-{r['stretch_m'][1]:g} | {run['sim_s']:.3f} "
             f"| {run['wall_s']:.1f} | {run['rtf']:.3f} | {_cpu_rtf(r):.3f} "
             f"| {run['ms_per_step']:.2f} "
-            f"| {run['iterations_mean']:.2f} | {r['newton_per_trial']:.2f} | {run['n_dof']} "
+            f"| {run['iterations_mean']:.2f} | {r['newton_per_trial']:.2f} "
+            f"| {run['n_unknowns']} "
             f"| {r['peak_rss_mib']:.0f} | {100 * _cpu_share(r):.0f} |")
     lines.append("")
     lines += [f"- `{r['scenario']}` stopped early: {r['failure']}" for r in cases + [prof_case]
               if r["failure"] is not None]
     lines += _target_lines(cases, prof_case)
+    lines += _reference_lines(cases, reference, vt_case)
     if vt_case is not None:
         lines += _vehicle_track_lines(vt_case, cases)
+    lines += _scaling_lines(scaling)
     lines += _profile_lines(prof_case)
-    lines += _gap_lines(prof_case)
     for section in extra_sections:
         lines += section
     return "\n".join(lines) + "\n"
@@ -591,21 +654,123 @@ def _vehicle_track_lines(vt: dict, cases: list[dict]) -> list[str]:
     return lines + [""]
 
 
+def _met(ok: bool) -> str:
+    return "**met**" if ok else "**not met**"
+
+
+def _reference_lines(cases: list[dict], reference: tuple[list[dict], str],
+                     vt: dict | None) -> list[str]:
+    """The targets beside the reference code's figures, measured by this invocation."""
+    refs, note = reference
+    now = {r["scenario"]: r for r in cases}
+    was = {r["scenario"]: r for r in refs}
+    short = " (short stretch)" if any(r["overrides"] for r in cases) else ""
+    lines = ["## Targets against the reference", "",
+             f"Reference: {note}. Its runs are children of this invocation, pinned and "
+             "scheduled as the cases above (two at a time), on the same scenarios and stretches"
+             + (" with its own scenario files (without `catenary.lateral_dofs`: it solves the "
+                "lateral DOFs)" if refs else "") + ".", "",
+             "| target | reference | now | now / reference | met |",
+             "|---|---:|---:|---:|---|"]
+
+    def row(label, key, fmt, ok, scenario):
+        n, r = now.get(scenario), was.get(scenario)
+        if n is None:
+            return
+        v_now, v_ref = key(n), (key(r) if r is not None else None)
+        ratio = f"{v_now / v_ref:.2f}" if v_ref else "-"
+        lines.append(f"| {label} | {fmt(v_ref) if v_ref is not None else '-'} | {fmt(v_now)} "
+                     f"| {ratio} | {_met(ok(v_now))} |")
+
+    scenarios = [s for s in REFERENCE_SCENARIOS + (QUICK_SCENARIO,) if s in now]
+    main_case = scenarios[0] if scenarios else TARGET_SCENARIO
+    for scenario in scenarios:
+        row(f"`{scenario}`{short}: real-time factor on one core >= {TARGET_RTF:g}",
+            lambda r: r["run"]["rtf"], lambda v: f"{v:.3f}", lambda v: v >= TARGET_RTF,
+            scenario)
+        row(f"`{scenario}`{short}: ms per step (the time step is 0.5 ms)",
+            lambda r: r["run"]["ms_per_step"], lambda v: f"{v:.2f}",
+            lambda v: v <= 0.5, scenario)
+    row(f"`{main_case}`{short}: Newton iterations per trial <= {NEWTON_TARGET:g}",
+        lambda r: r["newton_per_trial"], lambda v: f"{v:.2f}", lambda v: v <= NEWTON_TARGET,
+        main_case)
+    row(f"`{main_case}`{short}: coupling iterations per step stay 1.00",
+        lambda r: r["run"]["iterations_mean"], lambda v: f"{v:.2f}",
+        lambda v: round(v, 2) == 1.0, main_case)
+    row(f"`{main_case}`{short}: peak memory < {MEMORY_TARGET_MIB:g} MiB",
+        lambda r: r["peak_rss_mib"], lambda v: f"{v:.0f}", lambda v: v < MEMORY_TARGET_MIB,
+        main_case)
+    if vt is not None:
+        lines.append(f"| vehicle-track alone (`{vt['scenario']}`): real-time factor >= "
+                     f"{VT_TARGET_RTF:g} | - | {vt['run']['rtf']:.2f} | - "
+                     f"| {_met(vt['run']['rtf'] >= VT_TARGET_RTF)} |")
+    lines += ["| with the second core: real-time factor >= 2 (stretch) | - | not attempted "
+              "| - | **not met** |", ""]
+    if not refs:
+        lines += ["No reference ran, so its column is empty.", ""]
+    return lines
+
+
+def _scaling_lines(scaled: list[dict]) -> list[str]:
+    """How the step's cost and the memory grow with the line's length."""
+    if not scaled:
+        return []
+    import numpy as np
+
+    rows = sorted(scaled, key=lambda r: r["run"]["n_unknowns"])
+    lines = ["## How the cost grows with the line", "",
+             f"`{TARGET_SCENARIO}` with its line repeated to more 60 m spans "
+             "(`catenary.n_spans`) and the same stretch, x = "
+             f"{SCALING_STRETCH['simulation.start_position']:g}-"
+             f"{SCALING_STRETCH['simulation.end_position']:g} m, simulated on each; run with "
+             "the cases above.", "",
+             "| spans | line [m] | unknowns | ms/step | µs/step per 1000 unknowns "
+             "| peak RSS [MiB] | Newton it./trial | CPU share [%] |",
+             "|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        n, u = r["overrides"]["catenary.n_spans"], r["run"]["n_unknowns"]
+        lines.append(f"| {n} | {60 * n} | {u} | {r['run']['ms_per_step']:.3f} "
+                     f"| {1e6 * r['run']['ms_per_step'] / u:.1f} | {r['peak_rss_mib']:.0f} "
+                     f"| {r['newton_per_trial']:.2f} | {100 * _cpu_share(r):.0f} |")
+    lines.append("")
+    if len(rows) >= 2:
+        u = np.array([r["run"]["n_unknowns"] for r in rows], float)
+        ms = np.array([r["run"]["ms_per_step"] for r in rows])
+        rss = np.array([r["peak_rss_mib"] for r in rows])
+        (a, b), (c, d) = np.polyfit(u, ms, 1), np.polyfit(u, rss, 1)
+        worst = float(np.max(np.abs(a * u + b - ms) / ms))
+        lines += [f"Least-squares lines: ms/step = {1e3 * a:.4f} per 1000 unknowns + {b:.3f} "
+                  f"(the largest deviation of a row from it: {100 * worst:.0f} %); peak RSS = "
+                  f"{1e3 * c:.2f} MiB per 1000 unknowns + {d:.0f} MiB (the interpreter and "
+                  "its libraries).", ""]
+    return lines
+
+
 def _profile_lines(c: dict) -> list[str]:
     p = c["profile"]
     steps = p["run"]["steps"]
     total = p["total_s"]
     stepping = total - p["setup_s"]
-    parts = p["parts_s"]
+    us = p["components_us"]
+    ev, loc = p["run"]["newton_iterations_mean"], p["run"]["newton_local_mean"]
+    # an increment follows every evaluation but a trial's last; the local ones are as many
+    # as the local evaluations
+    per_trial = {"global residual evaluations": (ev - loc, us["residual_global"]),
+                 "residual evaluations on the window": (loc, us["residual_window"]),
+                 "global banded solves": (max(ev - 1.0 - loc, 0.0), us["solve_global"]),
+                 "banded solves on the window": (loc, us["solve_window"])}
+    tps = p["run"]["iterations_mean"]  # catenary trials per step
+    compiled = sum(n * t for n, t in per_trial.values()) * tps / 1e3
+    ms = c["run"]["ms_per_step"]
     lines = [
         f"## Profile of `{c['scenario']}`, x = {c['stretch_m'][0]:g}-{c['stretch_m'][1]:g} m",
         "",
         f"cProfile of one run of {p['run']['sim_s']:.3f} s simulated ({steps} steps) in a pinned "
         f"child: {total:.2f} s profiled, {p['setup_s']:.2f} s of it building the line. Under the "
-        f"profiler a step took {1e3 * stepping / steps:.2f} ms against "
-        f"{c['run']['ms_per_step']:.2f} ms in a plain run of the same stretch in the same child "
-        f"(CPU share {100 * _cpu_share(c):.0f} %); "
-        "the overhead falls mostly on Python-level calls, so the shares are indicative.",
+        f"profiler a step took {1e3 * stepping / steps:.2f} ms against {ms:.2f} ms in a plain "
+        f"run of the same stretch in the same child (CPU share {100 * _cpu_share(c):.0f} %). "
+        "The catenary's Newton solve of a trial is one compiled call (`timestep.newton`), "
+        "which cProfile sees whole; the second table splits it.",
         "",
         "| function | calls | tottime [s] | % of total | per call [µs] |",
         "|---|---:|---:|---:|---:|",
@@ -614,74 +779,40 @@ def _profile_lines(c: dict) -> list[str]:
         lines.append(f"| `{row['function']}` | {row['calls']} | {row['tottime_s']:.3f} "
                      f"| {100 * row['tottime_s'] / total:.1f} "
                      f"| {_us(row['tottime_s'], row['calls']):.1f} |")
-
-    def share(key: str) -> str:
-        return f"{100 * parts[key] / stepping:.0f} %"
-
     lines += [
         "",
-        f"Of the {stepping:.2f} s of time stepping: the cable element kernel (everything in "
-        f"`catenary_sim.core.cable` called from outside it, {_compiled(p)}) takes "
-        f"{share('kernel')}; the banded Cholesky solves (`BandedCholesky.solve`, LAPACK pbtrs) "
-        f"{share('solve')}; sparse matrix-vector products (`csr_matvec`) {share('matvec')}; the "
-        f"rest of `Catenary.trial`, Python-level vector algebra on the {c['run']['n_dof']} DOFs "
-        f"(predictor, residual, Woodbury correction, compliance), {share('trial_rest')}; and "
-        f"everything outside the catenary's trial (coupling loop, pantograph, recording) "
-        f"{share('other')}.",
+        "Inside the Newton solve: each compiled part timed alone on the arguments of a trial "
+        f"400 steps into the same stretch (medians of {COMPONENT_REPEATS}; {us['unknowns']} "
+        f"unknowns, {us['window_unknowns']} of them in the window around the pantograph), "
+        f"times how often the run did it ({tps:.2f} trials per step):",
+        "",
+        "| part | per trial | µs each | ms per step |",
+        "|---|---:|---:|---:|",
+    ]
+    for name, (n, t_us) in per_trial.items():
+        lines.append(f"| {name} | {n:.2f} | {t_us:.0f} | {n * t_us * tps / 1e3:.3f} |")
+    lines += [
+        "",
+        f"Together {compiled:.3f} ms of the plain run's {ms:.3f} ms per step. The rest, "
+        f"{max(ms - compiled, 0.0):.3f} ms, is the Woodbury corrections, the Python around the "
+        "solve (predictor, coupling step, pantograph, loop) and what the parts cost more inside "
+        "the run than alone (caches shared with everything else).",
+        "",
+        "## What is left between this and real time",
+        "",
+        "Every step needs one residual evaluation of the whole line at the predictor and one "
+        "global solve: after the predictor the out-of-balance force far from the pantograph "
+        "is a few tenths of a newton (mostly axial, at the supports), above the tolerance of "
+        "0.01 N, and no predictor tried (the acceleration extrapolated linearly, held, half "
+        "way) brought it below. The first correction leaves the far field within about the "
+        "tolerance, so the second evaluation is also of the whole line; after it the "
+        "iterations stay in the window. The global evaluation is dominated by the elements "
+        "that need their forces evaluated anew (about two thirds of them at the predictor: "
+        "their tension changes by more than the one-step update's error bound allows), the "
+        "global solve by the banded substitutions, both linear in the line's length (table "
+        "above). What would close the gap: the second core (the two wires' elements in two "
+        "threads, the vehicle-track in parallel with the catenary), and a far-field "
+        "correction cheaper than a banded solve of the whole line.",
         "",
     ]
     return lines
-
-
-def _compiled(p: dict) -> str:
-    return "compiled with numba" if p["kernel_compiled"] else "numpy array expressions"
-
-
-def _gap_lines(c: dict) -> list[str]:
-    p = c["profile"]
-    steps = p["run"]["steps"]
-    stepping = p["total_s"] - p["setup_s"]
-    f = {k: v / stepping for k, v in p["parts_s"].items()}
-    n, us = p["calls"], p["per_call_us"]
-    ms = c["run"]["ms_per_step"]
-    dt_ms = 1e3 * c["dt"]
-    sped_up = f["trial_rest"] + (0.0 if p["kernel_compiled"] else f["kernel"])
-    est = ms * (COMPILED_FRACTION * sped_up + (1.0 - sped_up))
-    floor = ms * (f["solve"] + f["matvec"])
-    rtf_floor = dt_ms / floor if floor > 0 else float("inf")
-    if p["kernel_compiled"]:
-        what = ("the cable kernel is compiled already; if the vector algebra of "
-                "`Catenary.trial` were compiled too and took")
-        unchanged = "the kernel, the solves, sparse products and everything else"
-    else:
-        what = ("if the cable kernel and the vector algebra of `Catenary.trial` were compiled "
-                "and took")
-        unchanged = "the solves, sparse products and everything else"
-    return [
-        "## What would close the gap",
-        "",
-        f"Measured on the profiled stretch: per step the catenary runs {n['trial'] / steps:.2f} "
-        f"trials (coupling iterations) of {p['newton_per_trial']:.2f} Newton iterations each, "
-        f"that is {n['solve'] / steps:.1f} banded solves at {us['solve']:.0f} µs each and "
-        f"{n['internal_forces'] / steps:.1f} internal-force evaluations at "
-        f"{us['internal_forces']:.0f} µs each (of which the cable kernel {us['kernel']:.0f} µs), "
-        f"plus {n['matvec'] / steps:.1f} sparse products at {us['matvec']:.0f} µs each. A plain "
-        f"step costs {ms:.2f} ms against a time step of {dt_ms:.2f} ms: a real-time factor of "
-        f"{dt_ms / ms:.3f} for the stepping alone.",
-        "",
-        f"**Estimate, not a measurement:** {what} {100 * COMPILED_FRACTION:.0f} % of the "
-        f"present time (an assumption), with {unchanged} unchanged, a step would cost about "
-        f"{est:.2f} ms, a real-time factor of about {dt_ms / est:.2f}. The banded solves and "
-        f"sparse products alone cost {floor:.2f} ms per step (real-time factor at most "
-        f"{rtf_floor:.2f} if everything else were free). " + _verdict(rtf_floor, dt_ms / est),
-    ]
-
-
-def _verdict(rtf_floor: float, rtf_estimate: float) -> str:
-    if rtf_floor < TARGET_RTF:
-        return ("So compiled code alone does not reach the target on one core: it also needs "
-                "fewer solves per step (fewer coupling or Newton iterations) or cheaper ones.")
-    if rtf_estimate < TARGET_RTF:
-        return ("The solves leave room for the target, but it needs more than compiled code "
-                "at the assumed speed-up.")
-    return "At the assumed speed-up, compiled code would reach the target."

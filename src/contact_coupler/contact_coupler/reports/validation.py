@@ -30,6 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
+from . import REFERENCE_COMMIT
+
 EXIT_OUTSIDE = 1  # a statistic of the acceptance case is outside its range
 
 REPO = next((p for p in Path(__file__).resolve().parents if (p / "Makefile").exists()),
@@ -83,6 +85,8 @@ SENSITIVITY = [
     ("encumbrance 1.6 m", {"catenary.encumbrance": 1.6}, "1.2 m chosen"),
     ("stagger 0 m", {"catenary.stagger": 0.0}, "0.2 m chosen"),
     ("stagger 0.3 m", {"catenary.stagger": 0.3}, "0.2 m chosen"),
+    ("lateral DOFs free", {"catenary.lateral_dofs": "free"},
+     "held chosen: the vertical model"),
     ("pre-sag 0.5 per mille of span (30 mm)", {"catenary.presag_max": 0.03}, "0 chosen"),
     ("no structural damping", {"catenary.damping.rayleigh_alpha": 0.0,
                                "catenary.damping.rayleigh_beta": 0.0}, "ζ = 0.5 % (low)"),
@@ -211,7 +215,7 @@ def _element_checks() -> list[str]:
         xd = X[m.drop_bot, 0]
         sag = np.interp(xd % p.span_length, p.droppers.positions, p.presag)
         zerr = np.max(np.abs(X[m.drop_bot, 2] - (p.contact_wire_height - sag))) * 1e3
-        Fh = np.hypot(c._F_el[0], c._F_el[1])
+        Fh = np.hypot(c._F_el[:, 0], c._F_el[:, 1])
         T = np.where(m.cable_wire == 0, p.contact_wire.tension, p.messenger.tension)
         terr = np.max(np.abs(Fh / T - 1.0)) * 100
         lines.append(f"| {name.rsplit('-', 1)[0]} | {zerr:.2e} | {terr:.2e} | "
@@ -289,6 +293,37 @@ def _range_tables(res, case, ranges, other, other_label, what) -> list[str]:
         L += ["", f"Run: {r['run']['steps']} steps, {r['run']['wall_s']:.0f} s wall, "
               f"speed ratio v/c = {r['run']['speed_ratio']:.3f}.", ""]
     return L + [f"**{n_in} of {n_all} {what} inside their ranges.**", ""]
+
+
+def _same_answers(res) -> list[str]:
+    """Section 2's statistics beside those of the code before the compiled time step (the
+    ``results.json`` that ``railcat validate`` wrote at ``REFERENCE_COMMIT``, from git)."""
+    try:
+        old = json.loads(subprocess.run(
+            ["git", "-C", str(REPO), "show", f"{REFERENCE_COMMIT}:docs/validation/results.json"],
+            capture_output=True, text=True, timeout=60, check=True).stdout)
+    except (OSError, subprocess.SubprocessError, ValueError) as e:
+        return [f"The results of commit {REFERENCE_COMMIT} could not be read from git "
+                f"({type(e).__name__}): no comparison with the code before the compiled time "
+                "step.", ""]
+    L = ["### The same answers as before the compiled time step", "",
+         f"Section 2's statistics against those that `railcat validate` computed at commit "
+         f"`{REFERENCE_COMMIT}` (the code before the compiled time step, with the lateral "
+         "DOFs solved), read from that commit's `docs/validation/results.json`. Allowed: 0.5 % "
+         "or 0.3 N (0.3 mm for the uplift), whichever is larger.", "",
+         "| case | statistic | before | now | difference | within |", "|---|---|---|---|---|---|"]
+    worst = 0
+    for v in (250, 300):
+        before, now = old[f"en:{v}"]["stats"], res[("en", v)]["stats"]
+        for k in EN2002_RANGES[v]:
+            d = now[k] - before[k]
+            ok = abs(d) <= max(0.005 * abs(before[k]), 0.3)
+            worst += not ok
+            L.append(f"| {v} km/h | {LABELS[k]} | {before[k]:.2f} | {now[k]:.2f} | {d:+.3f} "
+                     f"| {'yes' if ok else '**no**'} |")
+    L += ["", f"**{'Every statistic within its tolerance' if worst == 0 else f'{worst} outside'}"
+          ".**", ""]
+    return L
 
 
 def _figure(results, path: Path, title: str):
@@ -376,6 +411,8 @@ def main(argv=None) -> int:
     _figure([(f"en50318-2002-{v}", res[("en", v)]) for v in (250, 300)],
             img / "en50318_2002.png", "EN 50318:2002 reference case")
     L += [f"![EN 50318:2002 contact force](docs/validation/en50318_2002.png)", ""]
+    if not a.quick:
+        L += _same_answers(res)
 
     L += ["## 3. 55 m benchmark-like case, pantograph 1 (EN 50318:2018 ranges of seed Table 1)",
           "", "The model behind these ranges could not be confirmed (reference marked low); the "
