@@ -207,9 +207,13 @@ def _update(l0, l1, l2, L0, w, EA, F, k, lin, tol, ftol, max_iter):
         return 0
     T2 = lin[k, 0] ** 2 + lin[k, 1] ** 2 + lin[k, 2] ** 2
     if w * L0 * w * L0 <= 1e-6 * T2:
-        da = (d0 * lin[k, 0] + d1 * lin[k, 1] + d2 * lin[k, 2]) / np.sqrt(T2)
-        dt2 = max(dd - da * da, 0.0)
-        if abs(da) * np.sqrt(dt2 / T2) + 0.5 * EA * dt2 / T2 <= ftol:
+        # |dF_a| |dF_t| / T + EA |dF_t|^2 / (2 T^2) <= ftol, without square roots:
+        # s = |dF_t|^2 / T^2, then dF_a^2 s <= (ftol - EA s / 2)^2
+        iT2 = 1.0 / T2
+        da2 = (d0 * lin[k, 0] + d1 * lin[k, 1] + d2 * lin[k, 2]) ** 2 * iT2
+        s = max(dd - da2, 0.0) * iT2
+        room = ftol - 0.5 * EA * s
+        if room >= 0.0 and da2 * s <= room * room:
             F[k, 0], F[k, 1], F[k, 2] = F1, F2, F3
             return 0
     # that step is still the better start for Newton (its error is of second order), unless

@@ -87,7 +87,7 @@ def residual(x, state, out, cab, drop, lin, coef, contact, dofs, F, flin, R, N, 
     ``coef = (dt, beta, gamma, alpha, rayleigh_alpha, rayleigh_beta, cable_tol, cable_ftol)``:
     the cable elements' offset tolerance [m] and force tolerance of ``cable._update`` [N];
     ``contact = (za, zb, Na, Nb, fc, impedance, z0, k_c)`` with ``za``, ``zb`` the z DOFs.
-    ``a`` and ``v`` must be 0 on the fixed DOFs (they never move); ``w`` is scratch.
+    ``w`` is scratch.
 
     Returns (largest |R| in the range [N], contact force [N], the first cable element whose
     forces did not converge or -1)."""
@@ -103,18 +103,15 @@ def residual(x, state, out, cab, drop, lin, coef, contact, dofs, F, flin, R, N, 
     lo, hi, k_lo, k_hi = rng
     c1 = 1.0 / (beta * dt * dt)
     c2 = 0.5 / beta - 1.0
-    for k in range(k_lo, k_hi):  # r = alpha_R M v - f_ext, completed below
-        i = free[k]
+    # every DOF of the range, free or fixed: a fixed DOF never moves (x = x_static, u_n = v_n
+    # = a_n = 0), so this gives it a = v = 0, r = -f_ext; one contiguous loop, no gather
+    for i in range(lo, hi):  # r = alpha_R M v - f_ext, completed below
         ai = (x[i] - xs[i] - un[i] - dt * vn[i]) * c1 - c2 * an[i]
+        vi = vn[i] + dt * ((1.0 - gamma) * an[i] + gamma * ai)
         a[i] = ai
-        v[i] = vn[i] + dt * ((1.0 - gamma) * an[i] + gamma * ai)
-        r[i] = ray_a * M[i] * v[i] - fconst[i]
-        wl[i] = x[i] - xs[i] + ray_b * v[i]  # what K_lin acts on
-    for k in range(fixed.size):
-        i = fixed[k]
-        if lo <= i < hi:
-            r[i] = -fconst[i]
-            wl[i] = 0.0
+        v[i] = vi
+        r[i] = ray_a * M[i] * vi - fconst[i]
+        wl[i] = x[i] - xs[i] + ray_b * vi  # what K_lin acts on
     failed = -1
     for k in range(L0.size):
         p0, p1, p2, q0, q1, q2 = IJ[k, 0], IJ[k, 1], IJ[k, 2], IJ[k, 3], IJ[k, 4], IJ[k, 5]
