@@ -1,7 +1,11 @@
 """Overhead contact line: mesh, shape finding, static solve and nonlinear dynamics.
 
 Coordinates: x along the track, y lateral, z up [m]. Nodes ``X: (n_nodes, 3)``; the degrees of
-freedom are the node coordinates, DOF ``3*i + d`` for node ``i`` and direction ``d``.
+freedom are the node coordinates, DOF ``3*i + d`` for node ``i`` and direction ``d``. With
+``lateral_dofs: held`` (the default: this is a vertical model) every lateral DOF stays at the
+installed plan, stagger included, and only x and z are unknowns: two thirds of them, and a
+half-bandwidth of 9 instead of 15; ``free`` solves y too (VALIDATION.md shows it moves no
+statistic).
 
 Parts (seed Section 2.1):
 - messenger and contact wire: elastic catenary cable elements (``cable.py``, seed Eq. 1-6),
@@ -29,7 +33,10 @@ out-of-balance force is below ``force_tol``; the iteration matrix is the effecti
 the static state, factorised once (banded Cholesky), corrected exactly by the Woodbury identity
 for every slack dropper and, in an impedance trial, for the pantograph pressing on the contact
 wire. The contact point moves along the contact-wire element under the pantograph, the force
-shared between the element's nodes by linear interpolation.
+shared between the element's nodes by linear interpolation. A trial's Newton iterations run in
+one compiled call (``timestep.py``: the residual, the banded solves, the Woodbury corrections,
+and iterations confined to a window around the pantograph once the rest of the line is within
+tolerance); this class prepares its tables and turns its status into exceptions.
 """
 
 from __future__ import annotations

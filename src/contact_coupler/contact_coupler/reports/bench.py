@@ -367,7 +367,7 @@ def _profile(s) -> dict:
     profiler = cProfile.Profile()
     result = profiler.runcall(simulation.run, s)
     st = pstats.Stats(profiler)
-    _, _, setup = st.stats.get(_key(simulation.build), (0, 0, 0.0, 0.0, None))[:3]
+    setup = st.stats.get(_key(simulation.build), (0, 0, 0.0, 0.0, None))[3]
     names = _qualified_names()
     top = sorted(st.stats.items(), key=lambda kv: kv[1][2], reverse=True)[:PROFILE_TOP]
     return {
@@ -446,6 +446,17 @@ def _components(s) -> dict:
     times.pop("copies")
     times["unknowns"] = nf
     times["window_unknowns"] = window[3] - window[2]
+    # what the predictor leaves: the largest out-of-balance force outside the window, and how
+    # many cable elements had to be evaluated anew rather than updated in one step
+    fl = tuple(a.copy() for a in flin)
+    timestep.residual(x.copy(), state, out, cab, drop, lin, coef, contact, dofs, F.copy(), fl,
+                      R, N, (0, x.size, 0, nf))
+    outside = np.ones(nf, bool)
+    outside[window[2]:window[3]] = False
+    times["far_residual_N"] = float(np.max(np.abs(R[outside])))
+    times["evaluated_anew"] = int(fl[3][0])
+    times["elements"] = int(F.shape[0])
+    times["force_tol_N"] = float(ctl[0])
     return times
 
 
@@ -800,19 +811,17 @@ def _profile_lines(c: dict) -> list[str]:
         "",
         "## What is left between this and real time",
         "",
-        "Every step needs one residual evaluation of the whole line at the predictor and one "
-        "global solve: after the predictor the out-of-balance force far from the pantograph "
-        "is a few tenths of a newton (mostly axial, at the supports), above the tolerance of "
-        "0.01 N, and no predictor tried (the acceleration extrapolated linearly, held, half "
-        "way) brought it below. The first correction leaves the far field within about the "
-        "tolerance, so the second evaluation is also of the whole line; after it the "
-        "iterations stay in the window. The global evaluation is dominated by the elements "
-        "that need their forces evaluated anew (about two thirds of them at the predictor: "
-        "their tension changes by more than the one-step update's error bound allows), the "
-        "global solve by the banded substitutions, both linear in the line's length (table "
-        "above). What would close the gap: the second core (the two wires' elements in two "
-        "threads, the vehicle-track in parallel with the catenary), and a far-field "
-        "correction cheaper than a banded solve of the whole line.",
+        f"On the captured state the predictor leaves {us['far_residual_N']:.3f} N of "
+        f"out-of-balance force outside the window, against the tolerance of "
+        f"{us['force_tol_N']:g} N, and {us['evaluated_anew']} of the {us['elements']} cable "
+        "elements had to be evaluated anew there (the rest took the one-step update). So "
+        "every step needs a residual evaluation of the whole line at the predictor and a "
+        "global solve; the line moved everywhere by that solve, so the next evaluation is "
+        "also of the whole line, and only after it can the iterations stay in the window. "
+        "Both global parts are linear in the line's length (the table above). What would "
+        "close the gap: the second core (the two wires' elements in two threads, the "
+        "vehicle-track in parallel with the catenary), a far-field correction cheaper than a "
+        "banded solve of the whole line, and fewer passes over the arrays in the residual.",
         "",
     ]
     return lines
