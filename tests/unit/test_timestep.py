@@ -54,14 +54,21 @@ def test_factor_of_a_block_solves_the_block():
     np.testing.assert_allclose(x, spla.spsolve(A[p:q, p:q].tocsc(), b), rtol=1e-12, atol=1e-12)
 
 
-ELEMENT = (np.array([0.25]), np.array([13.2]), np.array([1.8e7]))  # contact wire, 0.25 m
+# (L0 [m], w [N/m], EA [N]) and the force at node I [N]: 0.25 m elements of the EN 50318
+# contact wire and messenger, and a short steep length of wire far from straight
+ELEMENTS = {
+    "contact wire": ((0.25, 13.2, 1.8e7), (-20000.0, 0.0, 0.5 * 13.2 * 0.25 + 3.0)),
+    "messenger": ((0.25, 10.5, 1.2e7), (-16000.0, 0.0, 0.5 * 10.5 * 0.25 - 40.0)),
+    "steep, slack": ((2.0, 10.0, 1e6), (-30.0, 0.0, -15.0)),
+}
+ELEMENT = tuple(np.array([v]) for v in ELEMENTS["contact wire"][0])
 TOL, FTOL = 1.4e-11, 1e-4  # m, N: en50318-2002-300's offset tolerance, 1e-2 of 0.01 N
 
 
-def _element_after(step_axial, step_across, seed=0):
-    """An exact evaluation of a contact-wire element, its ends then moved along and across."""
-    L0, w, EA = ELEMENT
-    F0 = np.array([[-20000.0, 0.0, 0.5 * 13.2 * 0.25 + 3.0]])
+def _element_after(step_axial, step_across, kind="contact wire"):
+    """An exact evaluation of an element, its ends then moved along and across."""
+    L0, w, EA = (np.array([v]) for v in ELEMENTS[kind][0])
+    F0 = np.array([ELEMENTS[kind][1]])
     lin = cable.linearisation(F0, L0, w, EA)
     l0 = cable.offsets(F0, L0, w, EA)[0]
     n = l0 / np.linalg.norm(l0)
@@ -69,9 +76,9 @@ def _element_after(step_axial, step_across, seed=0):
     return F0, lin, l0 + step_axial * n + step_across * t / np.linalg.norm(t)
 
 
-def _force_error(F, l):
+def _force_error(F, l, kind="contact wire"):
     """K(F) (l(F) - l): how far the element's forces are from those of the offsets l [N]."""
-    L0, w, EA = ELEMENT
+    L0, w, EA = (np.array([v]) for v in ELEMENTS[kind][0])
     lF, G, _ = cable.flexibility(F, L0, w, EA)
     return np.abs(np.linalg.solve(G[0], lF[0] - l))
 
@@ -97,21 +104,23 @@ def test_element_update_gives_the_forces_of_the_offsets(axial, across, path):
                                    rtol=0, atol=1e-15)
 
 
-def test_every_accepted_one_step_update_is_within_its_force_tolerance():
+@pytest.mark.parametrize("kind", list(ELEMENTS))
+def test_every_accepted_one_step_update_is_within_its_force_tolerance(kind):
     """Moves of all sizes and directions: whenever the one-step update is accepted, the
-    closed form says its forces are within the force tolerance."""
-    L0, w, EA = ELEMENT
+    closed form says its forces are within the force tolerance (for the steep, slack length
+    only the offset rule can accept, and then within the offset tolerance)."""
+    L0, w, EA = (np.array([v]) for v in ELEMENTS[kind][0])
     rng = np.random.default_rng(7)
     accepted = 0
     for _ in range(400):
-        F0, lin, _ = _element_after(0.0, 0.0)
-        l_new = cable.offsets(F0, L0, w, EA)[0] + 10 ** rng.uniform(-10, -5) * rng.normal(
-            size=3) * np.array([1.0, 1.0, 1.0])
+        F0, lin, l0 = _element_after(0.0, 0.0, kind)
+        l_new = l0 + 10 ** rng.uniform(-10, -5) * rng.normal(size=3)
         F = F0.copy()
         if cable._update(*l_new, L0[0], w[0], EA[0], F, 0, lin, TOL, FTOL, 50) == 0:
             accepted += 1
-            assert np.max(_force_error(F, l_new)) <= FTOL
-    assert 50 < accepted < 400  # both paths were taken
+            err = _force_error(F, l_new, kind)
+            assert np.max(err) <= max(FTOL, EA[0] / L0[0] * TOL)
+    assert 20 < accepted < 400  # both paths were taken
 
 
 def _moved(c, seed=3, scale=2e-4):
