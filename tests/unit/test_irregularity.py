@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 from scipy import integrate
 
+from vehicle_track_sim.core import irregularity
 from vehicle_track_sim.core.irregularity import (
-    COEFFICIENTS, PHI1, PHI2, HarmonicIrregularity, RandomIrregularity, welch_check)
+    COEFFICIENTS, PHI1, PHI2, HarmonicIrregularity, RandomIrregularity, band_sigma, fra_sigma,
+    welch_check)
 
 N_SEEDS = 40
 # The window [ramp, length] then spans ~98 % of the generator's period (6096 m for the
@@ -94,43 +96,87 @@ def test_harmonic_validation(kwargs, field, valid):
 @pytest.mark.parametrize("coefficients", sorted(COEFFICIENTS))
 @pytest.mark.parametrize("track_class", [1, 4, 6])
 def test_variance_is_the_analytic_band_integral(coefficients, track_class):
+    """Each set's variance against the closed-form integral of its own PSD: A and the
+    numerator corner taken from the set's table, not from the class under test."""
     irr = RandomIrregularity(track_class, length=500.0, coefficients=coefficients)
-    A, p, q = irr.amplitude, PHI1**2, PHI2**2
+    cs = COEFFICIENTS[coefficients]
+    A, n2, p, q = cs.amplitudes[track_class - 1], cs.numerator**2, PHI1**2, PHI2**2
 
-    def antiderivative(phi):  # of A phi2^2 (phi^2 + phi1^2) / (phi^4 (phi^2 + phi2^2))
+    def antiderivative(phi):  # of A n2 (phi^2 + phi1^2) / (phi^4 (phi^2 + phi2^2))
         c = 1.0 - p / q
-        return A * (-c / phi - p / (3 * phi**3) - c / PHI2 * np.arctan(phi / PHI2))
+        return A * n2 / q * (-c / phi - p / (3 * phi**3) - c / PHI2 * np.arctan(phi / PHI2))
 
     lo, hi = irr.band
-    assert irr.variance() == pytest.approx(antiderivative(hi) - antiderivative(lo), rel=1e-10)
-    assert irr.amplitude == COEFFICIENTS[coefficients][track_class - 1]
+    exact = antiderivative(hi) - antiderivative(lo)
+    assert irr.variance() == pytest.approx(exact, rel=1e-10)
+    assert band_sigma(coefficients, track_class) == pytest.approx(math.sqrt(exact), rel=1e-10)
+    assert irr.amplitude == A and irr.numerator == cs.numerator
 
 
-def test_psd_is_band_limited_and_has_the_fryba_form():
-    irr = RandomIrregularity(2, length=500.0)
-    lo, hi = irr.band
-    assert (lo, hi) == (1 / 304.8, 1 / 1.524)
-    assert np.all(irr.psd([0.0, 0.5 * lo, 1.01 * hi, 10.0]) == 0.0)
-    A = irr.amplitude
-    phi = np.sqrt(PHI1 * PHI2)  # between the corners the spectrum is close to A / phi^2
-    assert irr.psd(phi) * phi**2 / A == pytest.approx(
-        (phi**2 + PHI1**2) / (phi**2 + PHI2**2) * PHI2**2 / phi**2, rel=1e-12)
-    assert irr.psd(phi) * phi**2 / A == pytest.approx(1.0, abs=0.25)
+def test_each_set_is_what_its_name_says():
+    """seed-table4 is seed Table 4 as printed (the seed's A_v in 1e-7 m, phi_v1^2 on top);
+    fryba-phi2 and seed-a-phi2 carry the phi2^2 numerator with Fryba's and the seed's A."""
+    seed_a = tuple(a * 1e-7 for a in (16.72, 9.53, 5.29, 2.96, 1.67, 0.95))
+    fryba_a = tuple(a * 1e-8 for a in (15.53, 8.85, 4.92, 2.75, 1.57, 0.98))
+    assert (PHI1, PHI2) == (2.33e-2, 1.31e-1)
+    for name, (a, numerator) in {"seed-table4": (seed_a, PHI1), "fryba-phi2": (fryba_a, PHI2),
+                                 "seed-a-phi2": (seed_a, PHI2)}.items():
+        assert COEFFICIENTS[name].amplitudes == pytest.approx(a, rel=1e-12)
+        assert COEFFICIENTS[name].numerator == numerator
+    assert RandomIrregularity(1, length=100.0).coefficients == "seed-table4"
 
 
-def test_form_gives_the_fra_class_variances():
-    """Regression for the choice of the phi2^2 numerator (module docstring): against the FRA
-    class spectrum (metric reading) over the same band, the chosen form with Fryba's A is
-    within a factor 4 in variance in every class; the printed phi1^2 form is 24-130 x low."""
-    k, omega_c = 0.25, 0.8245
-    a_v = np.array([1.2107, 1.0181, 0.6816, 0.5376, 0.2095, 0.0339]) * 1e-4  # m^2 rad/m
-    omega = (2 * np.pi / 304.8, 2 * np.pi / 1.524)
-    fra = np.array([integrate.quad(lambda w: k * a * omega_c**2 / (w**2 * (w**2 + omega_c**2)),
-                                   *omega)[0] for a in a_v])
-    chosen = np.array([RandomIrregularity(c, length=100.0).variance() for c in range(1, 7)])
-    printed = chosen * (PHI1 / PHI2) ** 2
-    assert np.all((chosen / fra > 0.2) & (chosen / fra < 1.5))
-    assert np.all(printed / fra < 0.05)
+def test_printed_table4_gives_the_sigma_of_the_issue():
+    """Acceptance of the issue: the seed's Table 4 as printed, over 1.524-304.8 m, gives
+    sigma = 16.9, 12.8, 9.5, 7.1, 5.3, 4.0 mm for classes 1-6, to 1 %."""
+    quoted = np.array([16.9, 12.8, 9.5, 7.1, 5.3, 4.0]) * 1e-3
+    got = np.array([band_sigma("seed-table4", c) for c in range(1, 7)])
+    np.testing.assert_allclose(got, quoted, rtol=0.01)
+
+
+def test_docstring_sigma_table_is_the_code():
+    """The sigma table of the module docstring (each set and the FRA, classes 1-6, to 0.1 mm,
+    and the ratio range against the FRA) is what band_sigma and fra_sigma compute."""
+    rows = {}
+    for line in irregularity.__doc__.splitlines():
+        words = line.split()
+        if line.startswith("    ") and words and (words[0] in COEFFICIENTS or words[0] == "FRA"):
+            rows[words[0]] = line
+    assert set(rows) == set(COEFFICIENTS) | {"FRA"}
+    fra = [fra_sigma(c) for c in range(1, 7)]
+    for name, line in rows.items():
+        sig = fra if name == "FRA" else [band_sigma(name, c) for c in range(1, 7)]
+        cells = " ".join(f"{1e3 * s:.1f}" for s in sig)
+        assert cells in " ".join(line.split()), (name, cells, line)
+        if name != "FRA":
+            ratio = np.array(sig) / fra
+            assert f"{ratio.min():.2f} .. {ratio.max():.2f}" in line, (name, ratio)
+
+
+def test_every_set_is_within_a_factor_4_of_the_fra_classes():
+    """Against the FRA class spectrum (metric reading, indicative) over the same band every
+    offered set is within a factor 4 in sigma; Fryba's A with the printed phi1^2, which is not
+    offered, would be 5-12 x low."""
+    fra = np.array([fra_sigma(c) for c in range(1, 7)])
+    for name in COEFFICIENTS:
+        ratio = np.array([band_sigma(name, c) for c in range(1, 7)]) / fra
+        assert np.all((ratio > 0.25) & (ratio < 4.0)), (name, ratio)
+    fryba_phi1 = np.array([band_sigma("fryba-phi2", c) for c in range(1, 7)]) * PHI1 / PHI2
+    assert np.all(fryba_phi1 / fra < 0.21)
+
+
+def test_psd_is_band_limited_and_has_the_form_of_its_set():
+    for name, cs in COEFFICIENTS.items():
+        irr = RandomIrregularity(2, length=500.0, coefficients=name)
+        lo, hi = irr.band
+        assert (lo, hi) == (1 / 304.8, 1 / 1.524)
+        assert np.all(irr.psd([0.0, 0.5 * lo, 1.01 * hi, 10.0]) == 0.0)
+        A = irr.amplitude
+        phi = np.sqrt(PHI1 * PHI2)  # between the corners S is close to A phi_n^2 / (phi2 phi)^2
+        assert irr.psd(phi) == pytest.approx(
+            A * cs.numerator**2 * (phi**2 + PHI1**2) / (phi**4 * (phi**2 + PHI2**2)), rel=1e-12)
+        assert irr.psd(phi) * phi**2 * PHI2**2 / (A * cs.numerator**2) == pytest.approx(
+            1.0, abs=0.25)
 
 
 @pytest.mark.parametrize("coefficients", sorted(COEFFICIENTS))
@@ -236,7 +282,8 @@ def test_frozen_and_normalised():
     (dict(track_class=7), "track_class", "1 (worst) .. 6 (best)"),
     (dict(track_class=2.0), "track_class", "integer"),
     (dict(track_class=True), "track_class", "integer"),
-    (dict(coefficients="zhai"), "coefficients", "'fryba', 'seed'"),
+    (dict(coefficients="zhai"), "coefficients", "'seed-table4', 'fryba-phi2', 'seed-a-phi2'"),
+    (dict(coefficients="fryba"), "coefficients", "'seed-table4', 'fryba-phi2', 'seed-a-phi2'"),
     (dict(wavelength_range=(304.8, 1.524)), "wavelength_range", "0 < min < max"),
     (dict(wavelength_range=(0.0, 100.0)), "wavelength_range", "0 < min < max"),
     (dict(wavelength_range=(1.0,)), "wavelength_range", "pair"),

@@ -202,7 +202,12 @@ INVALID = {
     "track class 7": (VTR, _set("vehicle_track.irregularity.track_class", 7),
                       "vehicle_track.irregularity.track_class", "7", "1"),
     "unknown coefficient set": (VTR, _set("vehicle_track.irregularity.coefficients", "fra"),
-                                "vehicle_track.irregularity.coefficients", "'fra'", "fryba"),
+                                "vehicle_track.irregularity.coefficients", "'fra'",
+                                "one of 'seed-table4', 'fryba-phi2', 'seed-a-phi2'"),
+    # the names before the sets were named by A values and numerator: rejected, not guessed
+    "old coefficient set name": (VTR, _set("vehicle_track.irregularity.coefficients", "seed"),
+                                 "vehicle_track.irregularity.coefficients", "'seed'",
+                                 "one of 'seed-table4', 'fryba-phi2', 'seed-a-phi2'"),
     "negative wave depth": (VTH, _set("vehicle_track.irregularity.depth", -0.01),
                             "vehicle_track.irregularity.depth", "-0.01", ">= 0"),
 }

@@ -62,8 +62,9 @@ vehicle_track:                  # optional: without it the pantograph stands on 
   irregularity:                 # type none | harmonic | random, with the keys of that type
     {type: none}
     {type: harmonic, depth: m, wavelength: m, start: m}                   # seed Eq. 20
-    {type: random, track_class: 1..6, coefficients: fryba|seed, wavelength_min: m,
-     wavelength_max: m, seed: int, ramp: m, start: m}                    # seed Table 4
+    {type: random, track_class: 1..6, coefficients: seed-table4|fryba-phi2|seed-a-phi2,
+     wavelength_min: m, wavelength_max: m, seed: int, ramp: m, start: m}  # seed Table 4
+                                # coefficients: A values and numerator (irregularity.py)
   substep: s                    # explicit vehicle-track step inside the coupling step
 ```
 

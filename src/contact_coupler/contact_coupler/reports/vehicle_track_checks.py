@@ -25,7 +25,7 @@ Checks, with their acceptance:
 3. The seed's check case (seed Section 2.5: 0.5 mm, 10 m, 300 km/h, vehicle-track alone):
    the peak wheel-rail force changes by < 1 % with twice the rail modes (at the largest stable
    sub-step) and with twice the window.
-4. Random profiles (seed Table 4, Fryba's A, classes 1 and 6): the mean over seeds of the
+4. Random profiles (seed Table 4 as printed, classes 1 and 6): the mean over seeds of the
    sample variance equals sigma^2, the PSD integrated over the band (within 5 %); the
    seed-averaged Welch spectrum is drawn against the target.
 5. The check case of 3 (its default run): car-body and first-wheel displacement histories.
@@ -48,7 +48,7 @@ import numpy as np
 from scipy import signal
 from scipy.linalg import eigh
 
-from vehicle_track_sim.core.irregularity import (FlatTrack, HarmonicIrregularity,
+from vehicle_track_sim.core.irregularity import (COEFFICIENTS, FlatTrack, HarmonicIrregularity,
                                                  RandomIrregularity, welch_check)
 from vehicle_track_sim.core.track import SEED_TRACK
 from vehicle_track_sim.core.vehicle import SEED_VEHICLE, Vehicle
@@ -274,7 +274,8 @@ def _random(results: list[dict], img_dir: Path) -> list[str]:
     first = results[0]
     L = ["### Random irregularity", "",
          f"Profiles of {RANDOM_LENGTH:g} m (one period of the generator, 20 longest "
-         f"wavelengths), coefficients '{first['coefficients']}' (Frýba), band "
+         f"wavelengths), coefficients '{first['coefficients']}' "
+         f"({COEFFICIENTS[first['coefficients']].source}), band "
          f"{1 / first['band'][1]:.3f}-{1 / first['band'][0]:.1f} m. Sample variance (about the "
          f"sample mean) of the ramp-free part (after {first['ramp']:g} m) of each profile; "
          "σ² is the PSD integrated over the band. The two classes use disjoint seeds, so they "

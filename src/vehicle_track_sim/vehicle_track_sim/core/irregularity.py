@@ -22,41 +22,57 @@ Random irregularity (seed Table 4)
 One-sided power spectral density of the vertical profile, phi = 1/lambda the spatial
 frequency in cycles per metre [1/m]:
 
-    S(phi) = A phi2^2 (phi^2 + phi1^2) / (phi^4 (phi^2 + phi2^2))    [m^2/(1/m)],
+    S(phi) = A phi_n^2 (phi^2 + phi1^2) / (phi^4 (phi^2 + phi2^2))    [m^2/(1/m)],
 
-phi1 = 0.0233 1/m, phi2 = 0.131 1/m, A [m] per track class, 1 (worst) .. 6 (best), kept only
-inside the wavelength band [lambda_min, lambda_max] (default 1.524 .. 304.8 m = 5 .. 1000 ft):
+phi1 = 0.0233 1/m, phi2 = 0.131 1/m, A [m] per track class, 1 (worst) .. 6 (best), and phi_n,
+the corner in the numerator, phi1 or phi2 by coefficient set; kept only inside the wavelength
+band [lambda_min, lambda_max] (default 1.524 .. 304.8 m = 5 .. 1000 ft):
 
     sigma^2 = integral of S(phi) dphi from 1/lambda_max to 1/lambda_min.
 
 Per angular wavenumber Omega = 2 pi phi [rad/m] the same spectrum is S(Omega / 2 pi) / (2 pi)
-[m^2/(rad/m)]. Coefficient sets: 'fryba' (default; FRYBA, as collected in
-shared/reference/seed_case.yaml) and 'seed' (the A values of seed Table 4 as printed, which are
-10.76 x Fryba's for classes 1-4: an ft^2 -> m^2 slip).
+[m^2/(rad/m)]. The numerator corner only scales the spectrum, by (phi1/phi2)^2 = 0.0316
+(0.178 in sigma): the shape (A phi_n^2 / phi^2 between phi1 and phi2, ~phi^-4 beyond) is the
+same in every set. Coefficient sets, named by their A values and numerator:
 
-Choice of the form. Seed Table 4 prints phi1^2 in the numerator; Fryba's form (above) has
-phi2^2. The two differ by the constant factor (phi1/phi2)^2 = 0.0316 (0.178 in sigma). The
-deciding numbers: the FRA class spectrum k A_v Omega_c^2 / (Omega^2 (Omega^2 + Omega_c^2)),
-k = 0.25, Omega_c = 0.8245, A_v = 1.2107, 1.0181, 0.6816, 0.5376, 0.2095, 0.0339 for classes
-1-6 (as the vehicle-track literature tabulates them, ZHAI; quoted from memory, not checked
-against a source here: treat the comparison as indicative), in its metric reading (A_v in
-cm^2 rad/m, Omega in rad/m), integrated over the same band, against this module's options;
-sigma [mm], classes 1..6:
+    'seed-table4'  seed Table 4 exactly as printed: A_v = 16.72, 9.53, 5.29, 2.96, 1.67, 0.95
+                   x 1e-7 m, phi_n = phi_v1 (the seed's phi_v1^2 in the numerator)
+    'fryba-phi2'   FRYBA's A (15.53, 8.85, 4.92, 2.75, 1.57, 0.98 x 1e-8 m, as collected in
+                   shared/reference/seed_case.yaml) with phi_n = phi2, Fryba's form
+    'seed-a-phi2'  the seed's A with phi_n = phi2: neither the seed's nor Fryba's spectrum
 
-    FRA                                   37.6  34.5  28.2  25.0  15.6   6.3
-    Fryba A, phi2^2 form (chosen)         29.0  21.9  16.3  12.2   9.2   7.3
-    Fryba A, phi1^2 form (as printed)      5.2   3.9   2.9   2.2   1.6   1.3
-    Fryba A, phi2^2, phi read as rad/m     3.0   2.3   1.7   1.3   0.95  0.75
+The seed's A are 10.76 x Fryba's for classes 1-4 (10.6 and 9.7 for 5 and 6): an ft^2 -> m^2
+slip, so 'seed-table4' has 10.76 (phi1/phi2)^2 = 0.34 x the variance of 'fryba-phi2'.
 
-The chosen form is within a factor 0.49..1.16 of the FRA sigma (0.24..1.34 in variance). The
-printed phi1^2 form is 4.9..11.5 x too small in sigma, and reading phi in rad/m another ~10 x.
-The shape agrees as well: with phi2^2 the spectrum is A / phi^2 between phi1 and phi2, like
-the FRA's k A_v / Omega^2 below Omega_c, and Omega_c = 0.8245 rad/ft ~ 2 pi x 0.131 cycle/ft
-is phi2 in the feet in which these numbers were first fitted. Read in those units (the
-seed's A in ft, phi in cycle/ft, 5 .. 1000 ft) the form gives 168 127 95 71 53 40 mm against
-the FRA's 175 161 131 117 73 29 mm in inch-foot units (A_v in in^2 rad/ft, Omega in rad/ft).
-Both coefficient sets use the phi2^2 form; with it the 'seed' set gives sigma = 95 .. 23 mm
-in metres (10.8 x the variance of 'fryba' for classes 1-4, 10.6 and 9.7 for 5 and 6).
+sigma [mm] over the default band, classes 1..6 (``band_sigma``; a test keeps this table
+equal to the code), and against FRA the ratio of sigma (range over the classes):
+
+    set                                 1     2     3     4     5     6    / FRA
+    seed-table4 (seed, as printed)    16.9  12.8   9.5   7.1   5.3   4.0   0.28 .. 0.64
+    fryba-phi2                        29.0  21.9  16.3  12.2   9.2   7.3   0.49 .. 1.16
+    seed-a-phi2                       95.1  71.8  53.5  40.0  30.1  22.7   1.60 .. 3.61
+    FRA (comparison only)             37.6  34.5  28.2  25.0  15.6   6.3
+
+FRA is the class spectrum k A_v Omega_c^2 / (Omega^2 (Omega^2 + Omega_c^2)), k = 0.25,
+Omega_c = 0.8245 rad/m, A_v = 1.2107, 1.0181, 0.6816, 0.5376, 0.2095, 0.0339 cm^2 rad/m for
+classes 1-6, as the vehicle-track literature tabulates it (ZHAI) in its metric reading,
+integrated over the same band (``fra_sigma``). These A_v were quoted from memory and are not
+checked against a source here (public codes that cite the same spectrum use 0.2095 cm^2
+rad/m and Omega_c = 0.8242-0.8245 rad/m): treat the comparison as indicative. It places every
+set within a factor 4 of the FRA in sigma; 'fryba-phi2' is the nearest (geometric mean of
+the ratios 0.68, against 0.39 for 'seed-table4' and 2.2 for 'seed-a-phi2'). Fryba's A with
+the printed phi1^2 numerator would give 5.2 .. 1.3 mm (0.09 .. 0.21 of the FRA), and reading
+phi in rad/m another ~10 x less in sigma: those readings are not offered.
+
+Units of first fitting. Omega_c = 0.8245 rad/ft ~ 2 pi x 0.131 cycle/ft is phi2 in feet, in
+which these numbers were probably first fitted: read in feet (the seed's A in ft, phi in
+cycle/ft, 5 .. 1000 ft) the phi2^2 form gives 168 127 95 71 53 40 mm against the FRA's 175
+161 131 117 73 29 mm in inch-foot units (A_v in in^2 rad/ft, Omega in rad/ft), the phi1^2
+form 30 23 17 13 9 7 mm. So the printed phi1^2 may be a misprint of phi2^2; but the seed
+states it, the spectrum it defines in metres (16.9 .. 4.0 mm) is a plausible rail-top
+roughness, and the only yardstick against it is the unverified FRA comparison above. The
+seed's scenarios (seed-300-class1..6, seed-300-slab) therefore use 'seed-table4', the seed's
+input as printed, which is also the default here; the other sets stay for comparison.
 
 Generation (spectral representation, Shinozuka & Deodatis 1991). On a period P >=
 max(length, 20 lambda_max) with lines phi_k = k / P,
@@ -88,10 +104,30 @@ from scipy import fft, integrate, signal
 
 PHI1 = 0.0233  # 1/m, seed Table 4 and FRYBA
 PHI2 = 0.131   # 1/m
-COEFFICIENTS = {  # A [m] for track classes 1 (worst) .. 6 (best)
-    "fryba": (15.53e-8, 8.85e-8, 4.92e-8, 2.75e-8, 1.57e-8, 0.98e-8),  # FRYBA
-    "seed": (16.72e-7, 9.53e-7, 5.29e-7, 2.96e-7, 1.67e-7, 0.95e-7),   # seed Table 4, as printed
+DEFAULT_BAND = (1.524, 304.8)  # m, (lambda_min, lambda_max) = 5 .. 1000 ft
+SEED_TABLE4_A = (16.72e-7, 9.53e-7, 5.29e-7, 2.96e-7, 1.67e-7, 0.95e-7)  # m, seed Table 4
+FRYBA_A = (15.53e-8, 8.85e-8, 4.92e-8, 2.75e-8, 1.57e-8, 0.98e-8)         # m, FRYBA
+
+
+class CoefficientSet(NamedTuple):
+    """A [m] of track classes 1 (worst) .. 6 (best) and the corner phi_n [1/m] squared in the
+    numerator of S(phi) (module docstring)."""
+    amplitudes: tuple[float, ...]
+    numerator: float
+    source: str
+
+
+COEFFICIENTS = {
+    "seed-table4": CoefficientSet(SEED_TABLE4_A, PHI1, "seed Table 4 as printed (seed's A, "
+                                                       "phi1^2 in the numerator)"),
+    "fryba-phi2": CoefficientSet(FRYBA_A, PHI2, "Fryba's A with phi2^2 in the numerator"),
+    "seed-a-phi2": CoefficientSet(SEED_TABLE4_A, PHI2, "the seed's A with phi2^2 in the "
+                                                       "numerator"),
 }
+# The FRA class spectrum of the module docstring, a yardstick for the sets, never generated:
+# k A_v Omega_c^2 / (Omega^2 (Omega^2 + Omega_c^2)) [m^2/(rad/m)] (ZHAI, quoted, unverified).
+FRA_K, FRA_OMEGA_C = 0.25, 0.8245  # -, rad/m
+FRA_A_V = tuple(a * 1e-4 for a in (1.2107, 1.0181, 0.6816, 0.5376, 0.2095, 0.0339))  # m^2 rad/m
 # The period holds at least this many longest waves, so that the long-wave end of the band,
 # where most of the variance is, is covered by many spectral lines.
 _LINES_PER_LONGEST_WAVE = 20
@@ -104,10 +140,36 @@ def _number(name: str, value) -> float:
     return float(value)
 
 
-def _spectrum(phi, amplitude: float):
-    """S(phi) [m^2/(1/m)] of the module docstring, not band-limited; phi > 0 [1/m], A [m]."""
+def _spectrum(phi, amplitude: float, numerator: float):
+    """S(phi) [m^2/(1/m)] of the module docstring, not band-limited; phi > 0 [1/m], A [m],
+    ``numerator`` the corner phi_n [1/m]."""
     phi2 = phi * phi
-    return amplitude * PHI2**2 * (phi2 + PHI1**2) / (phi2 * phi2 * (phi2 + PHI2**2))
+    return amplitude * numerator**2 * (phi2 + PHI1**2) / (phi2 * phi2 * (phi2 + PHI2**2))
+
+
+def _band_variance(amplitude: float, numerator: float, band: tuple[float, float]) -> float:
+    """The integral of S over ``band`` = (phi_lo, phi_hi) [1/m] (scipy.integrate.quad)."""
+    value, _ = integrate.quad(_spectrum, *band, args=(amplitude, numerator), limit=200)
+    return value
+
+
+def band_sigma(coefficients: str, track_class: int,
+               wavelength_range: tuple[float, float] = DEFAULT_BAND) -> float:
+    """sigma [m] of ``track_class`` in the coefficient set ``coefficients`` over
+    ``wavelength_range`` (lambda_min, lambda_max) [m]: the square root of the PSD integral."""
+    cs = COEFFICIENTS[coefficients]
+    lam_min, lam_max = wavelength_range
+    return math.sqrt(_band_variance(cs.amplitudes[track_class - 1], cs.numerator,
+                                    (1.0 / lam_max, 1.0 / lam_min)))
+
+
+def fra_sigma(track_class: int, wavelength_range: tuple[float, float] = DEFAULT_BAND) -> float:
+    """sigma [m] of the FRA class spectrum (metric reading, module docstring) over the band."""
+    a_v, w_c = FRA_A_V[track_class - 1], FRA_OMEGA_C
+    lam_min, lam_max = wavelength_range
+    value, _ = integrate.quad(lambda w: FRA_K * a_v * w_c**2 / (w**2 * (w**2 + w_c**2)),
+                              2.0 * math.pi / lam_max, 2.0 * math.pi / lam_min, limit=200)
+    return math.sqrt(value)
 
 
 @dataclass(frozen=True)
@@ -153,7 +215,8 @@ class HarmonicIrregularity:
 @dataclass(frozen=True)
 class RandomIrregularity:
     """Random profile of FRA-type ``track_class`` 1 (worst) .. 6 (best) on 0 <= x <= ``length``
-    [m] (module docstring). ``coefficients`` 'fryba' or 'seed' picks the A table,
+    [m] (module docstring). ``coefficients`` names the set of ``COEFFICIENTS`` (A values and
+    numerator; default 'seed-table4', seed Table 4 as printed),
     ``wavelength_range`` (min, max) [m] the band, ``seed`` the phases, ``ramp`` [m] the ramp-in,
     ``grid_spacing`` [m] the interpolation grid (at most a tenth of the shortest wavelength).
 
@@ -164,8 +227,8 @@ class RandomIrregularity:
     track_class: int
     _: KW_ONLY
     length: float
-    coefficients: str = "fryba"
-    wavelength_range: tuple[float, float] = (1.524, 304.8)
+    coefficients: str = "seed-table4"
+    wavelength_range: tuple[float, float] = DEFAULT_BAND
     seed: int = 0
     ramp: float = 20.0
     grid_spacing: float = 0.025
@@ -213,7 +276,12 @@ class RandomIrregularity:
     @property
     def amplitude(self) -> float:
         """A [m] of the track class in the chosen coefficient set."""
-        return COEFFICIENTS[self.coefficients][self.track_class - 1]
+        return COEFFICIENTS[self.coefficients].amplitudes[self.track_class - 1]
+
+    @property
+    def numerator(self) -> float:
+        """phi_n [1/m], the corner squared in the numerator of the chosen set's S(phi)."""
+        return COEFFICIENTS[self.coefficients].numerator
 
     @property
     def band(self) -> tuple[float, float]:
@@ -227,14 +295,12 @@ class RandomIrregularity:
         lo, hi = self.band
         inside = (phi >= lo) & (phi <= hi)
         out = np.zeros_like(phi)
-        out[inside] = _spectrum(phi[inside], self.amplitude)
+        out[inside] = _spectrum(phi[inside], self.amplitude, self.numerator)
         return out
 
     def variance(self) -> float:
         """sigma^2 [m^2]: the integral of ``psd`` over the band (scipy.integrate.quad)."""
-        lo, hi = self.band
-        value, _ = integrate.quad(_spectrum, lo, hi, args=(self.amplitude,), limit=200)
-        return value
+        return _band_variance(self.amplitude, self.numerator, self.band)
 
     def profile(self, x) -> np.ndarray:
         """r(x) [m], height added to the rail top, for array_like x [m] <= length."""
