@@ -110,7 +110,12 @@ vehicle_track:
   irregularity:
     type: random                 # SEED Section 4.2, Table 4 form
     track_class: 4               # REF (classes 1 worst .. 6 best)
-    coefficients: fryba          # REF (reference note: Fryba's A by default; 'seed' = as printed)
+    # SEED Table 4 as printed (the seed's A, phi_v1^2 in the numerator): sigma 7.1 mm
+    # for class 4 over 1.524-304.8 m; 'fryba-phi2' (the reference note's default) gives
+    # 12.2 mm and lies nearer the FRA class figures (0.49-1.16 x in sigma, this set
+    # 0.28-0.64 x), but those figures are unverified and the shape is the same: no physical
+    # reason to depart from the seed's stated input (irregularity.py, VALIDATION.md)
+    coefficients: seed-table4    # SEED (Table 4 as printed; see above)
     wavelength_min: 1.524        # REF
     wavelength_max: 304.8        # REF
     seed: 1                      # chosen: one fixed sample; studies vary it

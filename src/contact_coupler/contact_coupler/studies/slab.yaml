@@ -2,7 +2,8 @@ name: slab
 title: Ballasted against ballastless (slab) track
 figures_of_seed: Figs 21-24
 description: >-
-  Class-1 random irregularity (seeds 1-3) on the seed's ballasted track and on a ballastless
+  Class-1 random irregularity of the seed's Table 4 as printed (coefficients seed-table4,
+  profile sigma 16.9 mm), seeds 1-3, on the seed's ballasted track and on a ballastless
   slab track (rail pad as the elasticity), at 300 and 350 km/h: histories and the standard
   deviation of the contact force.
 shortening: >-

@@ -2,8 +2,9 @@ name: track-class
 title: Random irregularity of track classes 1-6
 figures_of_seed: Figs 16-19
 description: >-
-  Random rail irregularity of track classes 1 (worst) to 6 (best), Fryba's coefficients,
-  three random profiles (seeds 1-3) per class, at 300 and 350 km/h: contact force, pan-head
+  Random rail irregularity of track classes 1 (worst) to 6 (best), the seed's Table 4 as
+  printed (coefficients seed-table4: profile sigma 16.9 to 4.0 mm over 1.524-304.8 m), three
+  random profiles (seeds 1-3) per class, at 300 and 350 km/h: contact force, pan-head
   uplift and contact-wire histories, and the standard deviation of the contact force with
   its spread over the profiles.
 shortening: >-
