@@ -3,9 +3,9 @@
 Sections: element and shape-finding checks against exact solutions; EN 50318:2002 (16
 statistics against their acceptance ranges); the 55 m benchmark-like case against the seed's
 Table 1 ranges; the seed's line; mesh and time-step convergence; the sensitivity of every value
-that was chosen where the sources are silent; the vehicle and track; the ROS 2 graph against
-the in-process run. Every number in the report is computed by this
-module in the run that writes it. Runs go to a pool of worker processes (``--workers``).
+that was chosen where the sources are silent; the vehicle and track; the random-irregularity
+spectra; the ROS 2 graph against the in-process run. Every number in the report is computed by
+this module in the run that writes it. Runs go to a pool of worker processes (``--workers``).
 
 Exit status: 0 when every statistic of the EN 50318:2002 reference case (the acceptance) is
 inside its range, 1 (``EXIT_OUTSIDE``) when one is outside or not computed; the report is
@@ -346,6 +346,44 @@ def _figure(results, path: Path, title: str):
     plt.close(fig)
 
 
+def irregularity_spectra() -> list[str]:
+    """The section "Random-irregularity spectra": sigma of every coefficient set per track class
+    beside the FRA class spectrum, and which built-in scenarios use which set (computed here)."""
+    from vehicle_track_sim.core.irregularity import (COEFFICIENTS, DEFAULT_BAND, FRA_K,
+                                                     FRA_OMEGA_C, PHI1, band_sigma, fra_sigma)
+    from ..scenario import list_scenarios, load_scenario
+
+    users = {name: [] for name in COEFFICIENTS}
+    for scenario, _ in list_scenarios():
+        vt = load_scenario(scenario).vehicle_track
+        base = getattr(vt.irregularity, "base", None) if vt is not None else None
+        if base is not None and hasattr(base, "coefficients"):
+            users[base.coefficients].append(f"`{scenario}`")
+    classes = range(1, 7)
+    fra = [fra_sigma(c, DEFAULT_BAND) for c in classes]
+    L = ["## Random-irregularity spectra (seed Table 4)", "",
+         "σ [mm] of the rail-top profile, the square root of each coefficient set's PSD "
+         "S(φ) = A φ_n² (φ² + φ1²) / (φ⁴ (φ² + φ2²)) integrated over "
+         f"{DEFAULT_BAND[0]:g}-{DEFAULT_BAND[1]:g} m, for track classes 1 (worst) to 6 (best); "
+         "the FRA row is the class spectrum k A_v Ω_c² / (Ω² (Ω² + Ω_c²)) in its metric reading, "
+         "whose A_v are quoted, not checked against a source (indicative only). The sets differ "
+         "only in level: the numerator corner scales the spectrum, its shape is the same "
+         "(module docstring of `vehicle_track_sim/core/irregularity.py`).", "",
+         "| set | what | A [m], class 1 .. 6 | φ_n | "
+         + " | ".join(f"class {c}" for c in classes) + " | σ / σ_FRA | used by |",
+         "|---|---|---|---|" + "---|" * 6 + "---|---|"]
+    for name, cs in COEFFICIENTS.items():
+        sig = [band_sigma(name, c, DEFAULT_BAND) for c in classes]
+        ratio = [s / f for s, f in zip(sig, fra)]
+        L.append(f"| `{name}` | {cs.source} | {cs.amplitudes[0]:.4g} .. "
+                 f"{cs.amplitudes[-1]:.3g} | {'φ1' if cs.numerator == PHI1 else 'φ2'} | "
+                 + " | ".join(f"{1e3 * s:.1f}" for s in sig)
+                 + f" | {min(ratio):.2f} – {max(ratio):.2f} | {', '.join(users[name]) or '–'} |")
+    L += [f"| FRA | comparison only: k = {FRA_K:g}, Ω_c = {FRA_OMEGA_C:g} rad/m | – | – | "
+          + " | ".join(f"{1e3 * f:.1f}" for f in fra) + " | 1 | – |", ""]
+    return L
+
+
 def _git_commit() -> str:
     try:
         return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, text=True,
@@ -507,6 +545,7 @@ def main(argv=None) -> int:
         L.append("")
     from .vehicle_track_checks import sections
     L += sections(img, quick=a.quick, workers=a.workers)
+    L += irregularity_spectra()
     from .graph_check import section as graph_section
     L += graph_section(quick=a.quick)
     a.out.write_text("\n".join(L) + "\n")
