@@ -1,7 +1,7 @@
 """``railcat bench --quick`` end to end: pinned child processes, the reference code from git,
 the line-length study, the profile, the report text.
 
-One quick run (a 60 m stretch of en50318-2002-250, the reference code on a stretch of
+One quick run (a 120 m stretch of en50318-2002-250, the reference code on a stretch of
 en50318-2002-300, two line lengths, the profiled stretch; about a minute) is shared by the
 tests of this module.
 """
@@ -77,8 +77,8 @@ def test_quick_bench_measures_the_short_stretch(quick_report):
     rows = _table_rows(text, TABLE_HEADER)
     assert [r[0] for r in rows] == [f"`{bench.QUICK_SCENARIO}`"]
     stretch, sim_s, wall_s, rtf, cpu_rtf, ms, coupling, newton, dofs, rss, cpu = rows[0][1:]
-    assert stretch == "180-240"
-    assert float(sim_s) == pytest.approx(60.0 / (250.0 / 3.6), abs=1e-3)
+    assert stretch == "120-240"
+    assert float(sim_s) == pytest.approx(120.0 / (250.0 / 3.6), abs=1e-3)
     assert float(rtf) > 0.0
     assert float(rtf) == pytest.approx(float(sim_s) / float(wall_s), rel=0.05)
     assert float(cpu_rtf) >= 0.95 * float(rtf)  # CPU time <= wall time, to rounding

@@ -20,12 +20,13 @@ import pytest
 REPO = Path(__file__).resolve().parents[2]
 SHORT_LINE = str(REPO / "tests" / "data" / "short-line.yaml")
 RAILCAT = str(Path(sys.executable).with_name("railcat"))
-# one span of seed-300 (with the vehicle and track), evaluated there: ~1150 steps
-SEED_SHORT = ["seed-300", "--set", "simulation.end_position=48.0",
-              "--set", "evaluation.first_span=1", "--set", "evaluation.last_span=1"]
+# two spans of seed-300 (with the vehicle and track), the second evaluated (the first is the
+# run-in the scenario requires before a window): ~2300 steps
+SEED_SHORT = ["seed-300", "--set", "simulation.end_position=96.0",
+              "--set", "evaluation.first_span=2", "--set", "evaluation.last_span=2"]
 # the runs that are interrupted or lose a node: three spans, about 3500 steps, seconds long
 SEED_LONG = ["seed-300", "--set", "simulation.end_position=144.0",
-             "--set", "evaluation.first_span=1", "--set", "evaluation.last_span=1"]
+             "--set", "evaluation.first_span=2", "--set", "evaluation.last_span=2"]
 TIMEOUT_S = 2.0  # --partner-timeout of the failure tests
 
 
@@ -42,7 +43,7 @@ def _columns(path):
 
 @pytest.fixture(scope="module")
 def seed_pair(tmp_path_factory):
-    """seed-300 (one span) in-process and as a graph."""
+    """seed-300 (two spans) in-process and as a graph."""
     base = tmp_path_factory.mktemp("seed")
     inproc = _railcat([*SEED_SHORT, "--out", str(base / "inproc")])
     graph = _railcat([*SEED_SHORT, "--graph", "--out", str(base / "graph")])

@@ -62,17 +62,19 @@ COUPLED_SCENARIO = "seed-300"  # the whole system; target real-time factor >= 1
 NEWTON_TARGET = 1.5  # Newton iterations per catenary trial (mean)
 MEMORY_TARGET_MIB = 300.0  # peak memory of the default run
 QUICK_SCENARIO = "en50318-2002-250"
-# The fourth 60 m span of the EN 50318 lines: 0.72 s at 300 km/h, 0.86 s at 250 km/h.
-SHORT_STRETCH = {"simulation.start_position": 180.0, "simulation.end_position": 240.0,
+# The third and fourth 60 m spans of the EN 50318 lines, the fourth evaluated (a window needs
+# a span of run-in, scenario.RUN_IN_SPANS): 1.44 s at 300 km/h, 1.73 s at 250 km/h.
+SHORT_STRETCH = {"simulation.start_position": 120.0, "simulation.end_position": 240.0,
                  "evaluation.first_span": 4, "evaluation.last_span": 4}
 REFERENCE_SCENARIOS = (TARGET_SCENARIO, COUPLED_SCENARIO)
-# line-length study: en50318-2002-300 with this many 60 m spans, the third span simulated
+# line-length study: en50318-2002-300 with this many 60 m spans, the second and third spans
+# simulated (the second the run-in of the window)
 SCALING_SPANS, QUICK_SCALING_SPANS = (5, 10, 20, 40), (5, 10)
-# the reference's first run, which compiles its numba kernels: a short line, one span
-WARM_UP = {"catenary.n_spans": 3, "simulation.start_position": 60.0,
+# the reference's first run, which compiles its numba kernels: a short line, two spans
+WARM_UP = {"catenary.n_spans": 3, "simulation.start_position": 0.0,
            "simulation.end_position": 120.0, "evaluation.first_span": 2,
            "evaluation.last_span": 2}
-SCALING_STRETCH = {"simulation.start_position": 120.0, "simulation.end_position": 180.0,
+SCALING_STRETCH = {"simulation.start_position": 60.0, "simulation.end_position": 180.0,
                    "evaluation.first_span": 3, "evaluation.last_span": 3}
 _PACKAGES = ("catenary_sim", "vehicle_track_sim", "contact_coupler")
 THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")

@@ -9,7 +9,7 @@ and discovering the nodes, stepping, writing the outputs). The graph's coupler w
 ``graph.json`` (exchanges per step, the wall time spent in them); the overhead per step is the
 difference of the two runs' stepping times (``ms_per_step`` of stats.json), and the cost of one
 exchange that overhead over the exchanges per step. Full: ``seed-300`` over its whole line,
-3 runs each; ``--quick``: over its first span, 2 runs each. Target: graph / in-process <= 1.5.
+3 runs each; ``--quick``: over its first two spans, 2 runs each. Target: graph / in-process <= 1.5.
 """
 
 from __future__ import annotations
@@ -28,8 +28,9 @@ from .sections import section_main
 SCENARIO = "seed-300"
 TARGET_RATIO = 1.5
 RUNS = {True: 2, False: 3}
-QUICK_STRETCH = ["--set", "simulation.end_position=48.0", "--set", "evaluation.first_span=1",
-                 "--set", "evaluation.last_span=1"]
+# --quick: the first two spans, the second evaluated (a window needs a span of run-in)
+QUICK_STRETCH = ["--set", "simulation.end_position=96.0", "--set", "evaluation.first_span=2",
+                 "--set", "evaluation.last_span=2"]
 
 
 def _one(out: Path, quick: bool, graph: bool) -> dict:
@@ -71,7 +72,7 @@ def render(result: dict) -> list[str]:
     per_step = statistics.median(r["graph"]["exchanges_per_step"] for r in graph)
     in_exchange = statistics.median(r["graph"]["ms_per_exchange"] for r in graph)
     overhead = med(graph, "ms_per_step") - med(inproc, "ms_per_step")
-    stretch = "its first span" if result["quick"] else "its whole line"
+    stretch = "its first two spans" if result["quick"] else "its whole line"
     verdict = "met" if ratio <= TARGET_RATIO else "**not met**"
     return [
         "## The ROS 2 graph against the in-process run",

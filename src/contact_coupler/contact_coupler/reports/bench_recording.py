@@ -7,7 +7,8 @@ BLAS thread; runs with and without the observers alternate, one at a time, and t
 compares the medians of their wall times (the whole process: imports, building the line, the
 stepping, writing the outputs, closing the recording and the .rrd). Defaults: geometry at 50 Hz,
 scalars every step. Full: ``seed-300`` over its first three spans (144 m, ~3460 steps), 3 runs
-each; ``--quick``: over its first span (48 m, ~1150 steps), 3 runs each. Target: at most 20 % extra wall time.
+each; ``--quick``: over its first two spans (96 m, ~2300 steps), 3 runs each. Target: at most
+20 % extra wall time. The window is the stretch after its first span (the run-in a window needs).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ SCENARIO = "seed-300"
 TARGET_PCT = 20.0
 RUNS = 3
 # (end position [m], last span of the evaluation window) of the quick and the full stretch
-STRETCH = {True: (48.0, 1), False: (144.0, 3)}
+STRETCH = {True: (96.0, 2), False: (144.0, 3)}
 
 
 def _size_mb(path: Path) -> float:
@@ -45,7 +46,7 @@ def _one(out: Path, quick: bool, observed: bool) -> dict:
     end, last_span = STRETCH[quick]
     cmd = [sys.executable, "-m", "contact_coupler.cli", "run", SCENARIO, "--out", str(out),
            "--quiet", "--set", f"simulation.end_position={end:g}", "--set",
-           "evaluation.first_span=1", "--set", f"evaluation.last_span={last_span}"]
+           "evaluation.first_span=2", "--set", f"evaluation.last_span={last_span}"]
     if observed:
         cmd += ["--record", "--rerun", "save"]
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")

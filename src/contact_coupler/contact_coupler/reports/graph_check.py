@@ -5,7 +5,8 @@ Both runs are ``railcat run`` processes (the graph with ``--graph``: three nodes
 topics on a domain of their own). Compared: every cell of ``timeseries.csv`` (10 significant
 digits, so equal cells mean agreement to better than 1e-9 relative) and every statistic of
 ``stats.json``; and the graph's ``graph.json`` (the requests each partner saw against those
-sent). Full: ``seed-300`` over its whole line; quick: its first span.
+sent). Full: ``seed-300`` over its whole line; quick: its first two spans, the second
+evaluated (a window needs a span of run-in).
 """
 
 from __future__ import annotations
@@ -18,8 +19,8 @@ import tempfile
 from pathlib import Path
 
 SCENARIO = "seed-300"
-QUICK = ["--set", "simulation.end_position=48.0", "--set", "evaluation.first_span=1",
-         "--set", "evaluation.last_span=1"]
+QUICK = ["--set", "simulation.end_position=96.0", "--set", "evaluation.first_span=2",
+         "--set", "evaluation.last_span=2"]
 
 
 def _run(out: Path, quick: bool, graph: bool) -> None:
@@ -65,7 +66,7 @@ def section(quick: bool) -> list[str]:
     r = compare(quick)
     same = (r["header_equal"] and r["rows"][0] == r["rows"][1] and r["differing_cells"] == 0
             and not r["differing_stats"])
-    stretch = "its first span" if quick else "its whole line"
+    stretch = "its first two spans" if quick else "its whole line"
     return [
         "## The ROS 2 graph against the in-process run", "",
         f"`{r['scenario']}` over {stretch} ({r['steps']} steps), run in-process and as the node "
