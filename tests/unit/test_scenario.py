@@ -7,7 +7,7 @@ import pytest
 import yaml
 
 from contact_coupler.scenario import (
-    SCENARIO_DIR, Scenario, ScenarioError, list_scenarios, load_scenario)
+    RUN_IN_SPANS, SCENARIO_DIR, Scenario, ScenarioError, list_scenarios, load_scenario)
 
 BUILTIN = ["benchmark55-275", "benchmark55-320", "en50318-2002-250", "en50318-2002-300",
            "seed-300", "seed-300-class1", "seed-300-class2", "seed-300-class3",
@@ -282,6 +282,33 @@ def test_missing_file_is_reported(tmp_path):
     path = tmp_path / "absent.yaml"
     with pytest.raises(ScenarioError, match=r"absent\.yaml: cannot read"):
         load_scenario(str(path))
+
+
+@pytest.mark.parametrize("overrides, first_span", [
+    ({"evaluation.first_span": 1, "evaluation.last_span": 1}, 1),  # the issue's case
+    ({"simulation.start_position": 200.0}, 5),  # 40 m of run-in before span 5 (240 m)
+    ({"simulation.start_position": 240.0}, 5),  # the window starts where the run starts
+])
+def test_a_window_inside_the_start_up_transient_is_rejected_in_one_line(overrides, first_span):
+    """The window must start a span (RUN_IN_SPANS) after simulation.start_position: the static
+    force applied at t = 0 and the filter's edge stay out of the statistics."""
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(EN, overrides)
+    msg = str(err.value)
+    assert "\n" not in msg
+    assert msg.startswith(f"{SCENARIO_DIR / EN}.yaml: evaluation.first_span: {first_span}: "), msg
+    start = overrides.get("simulation.start_position", 0.0)
+    assert (f"run-in of 1 span (60 m) after simulation.start_position = {start:g} m, at or "
+            f"after {start + 60:g} m") in msg
+
+
+def test_a_window_one_span_after_the_start_is_accepted():
+    assert RUN_IN_SPANS == 1
+    s = load_scenario(EN, {"simulation.start_position": 180.0})  # window 240-360 m
+    assert (s.evaluation.first_span - 1) * s.catenary.span_length == 180.0 + 60.0
+    s = load_scenario(EN, {"catenary.n_spans": 3, "simulation.end_position": 120.0,
+                           "evaluation.first_span": 2, "evaluation.last_span": 2})
+    assert s.evaluation.first_span == 2
 
 
 def test_regression_override_keeps_the_other_exclusive_pairs_key():

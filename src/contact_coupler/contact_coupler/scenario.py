@@ -71,10 +71,32 @@ vehicle_track:                  # optional: without it the pantograph stands on 
 Besides each value's own range, a scenario must satisfy:
 ``0 <= start_position < end_position <= n_spans * span_length``;
 ``1 <= first_span <= last_span <= n_spans`` with the window
-``[(first_span - 1) L, last_span L]`` inside ``[start_position, end_position]``;
+``[(first_span - 1) L, last_span L]`` inside ``[start_position + RUN_IN_SPANS L, end_position]``
+(the run-in, below);
 ``time_step <= 1 / (10 cutoff_hz)`` (ten samples per period of the highest frequency
 evaluated) and ``v time_step <= contact_wire.element_length`` (the pantograph crosses at most
 one contact-wire element per step).
+
+The run-in: the window starts at least ``RUN_IN_SPANS`` = 1 span after ``start_position``. At
+t = 0 the pantograph's static force is applied suddenly to the unloaded wire, and the 20 Hz
+filter of the statistics sees the record's first sample as an edge; both would enter a window
+that starts where the run starts. Measured (sigma of the 20 Hz contact force over spans 5-6,
+the same window, the start moved back: ``railcat run NAME --set simulation.start_position=X
+--set simulation.end_position=<6 L + 12>``, sigma = std_N of stats.json; run-in = 4 L - X):
+
+    run-in                   0      L/4     L/2      L      2 L     3 L     4 L
+    en50318-2002-250 [N]   30.81   28.63   27.77   25.48   25.28   25.83   27.27   (L = 60 m)
+    seed-pc-300 [N]        32.46   36.55   36.45   30.05   31.64   30.92   27.83   (L = 48 m)
+
+(seed-300, the same line with the vehicle, gives seed-pc-300's numbers to 0.01 N.) With less
+than a span of run-in sigma is 7-21 % above the mean of the runs with one span or more (26.0
+and 30.1 N). The span in which a run starts (at an inner support) has sigma 36.3 N
+(en50318-2002-250) and 34.2 N (seed-pc-300) whichever span it is, against 24-28 and 26-35 N
+for spans entered one span or more after the start. From one span on the scatter (-8 .. +5 %)
+has no trend up to four spans: it is the lightly damped line's memory of the start, which no
+run-in of a ten-span line removes, not a transient that dies out. The filter's edge alone (the
+same run, the record cut before filtering) moves sigma by at most 1.2 % when cut at the
+window's start and by under 0.1 % when cut 3 m or more before it.
 
 Types: an integer is fine where a float is expected, ``true``/``false`` are not numbers, and
 PyYAML (YAML 1.1) reads ``1e5`` as text: write ``1.0e+5``. A key given twice is an error.
@@ -101,6 +123,8 @@ from vehicle_track_sim.core.track import TrackParams
 from vehicle_track_sim.core.vehicle import VehicleParams
 
 SCENARIO_DIR = Path(__file__).with_name("scenarios")
+# Spans between simulation.start_position and the evaluation window (module docstring).
+RUN_IN_SPANS = 1
 
 
 class ScenarioError(ValueError):
@@ -211,11 +235,15 @@ class Scenario:
         if ev.last_span > cat.n_spans:
             raise ValueError(f"evaluation.last_span: must be <= catenary.n_spans = "
                              f"{cat.n_spans}, got {ev.last_span!r}")
-        if (ev.first_span - 1) * L < sim.start_position:
+        earliest = sim.start_position + RUN_IN_SPANS * L
+        if (ev.first_span - 1) * L < earliest:
             raise ValueError(
-                f"evaluation.first_span: the window must start at or after "
-                f"simulation.start_position = {sim.start_position:g} m, but span "
-                f"{ev.first_span} starts at {(ev.first_span - 1) * L:g} m, got {ev.first_span!r}")
+                f"evaluation.first_span: the window must start a run-in of {RUN_IN_SPANS} span "
+                f"({RUN_IN_SPANS * L:g} m) after simulation.start_position = "
+                f"{sim.start_position:g} m, at or after {earliest:g} m, so that the start-up "
+                f"transient stays out of the statistics (first_span >= "
+                f"{math.ceil(earliest / L - 1e-9) + 1} here), but span {ev.first_span} starts at "
+                f"{(ev.first_span - 1) * L:g} m, got {ev.first_span!r}")
         if ev.last_span * L > sim.end_position:
             raise ValueError(
                 f"evaluation.last_span: the window must end at or before "
