@@ -4,8 +4,9 @@ This is the in-process path: the catenary and pantograph cores are called direct
 ``InProcessTransport`` (the ROS 2 graph uses the same coupling with another transport).
 The pantograph travels from ``simulation.start_position`` to ``end_position`` at constant
 speed; at t = 0 both subsystems are in static equilibrium on their own, the pantograph pressing
-with its static force on the unloaded wire; the start-up transient dies out long before the
-evaluation window of central spans.
+with its static force on the unloaded wire. That start-up transient is why a scenario's
+evaluation window begins at least one span after the start (``scenario.RUN_IN_SPANS``; the
+module docstring of scenario.py has the measurement).
 """
 
 from __future__ import annotations
