@@ -111,7 +111,11 @@ def test_quick_bench_sets_the_targets_beside_the_reference_code(quick_report):
     rtf = rows[f"`{bench.QUICK_SCENARIO}` (short stretch): real-time factor on one core >= 1"]
     ref, now, ratio, met = rtf
     assert float(ref) > 0.0 and float(now) > 0.0
-    assert float(ratio) == pytest.approx(float(now) / float(ref), rel=0.02)
+    # the ratio is printed to 0.01 from the unrounded values, ref and now to 0.001: on a busy
+    # machine the factors fall to a few hundredths and their rounding alone exceeds 2 %
+    r, n = float(ref), float(now)
+    assert float(ratio) == pytest.approx(n / r, abs=0.005 + n / r * (0.0005 / n + 0.0005 / r)
+                                         + 1e-9)
     assert met == ("**met**" if float(now) >= 1.0 else "**not met**")
     assert any(k.startswith("with the second core") for k in rows)
 
