@@ -95,6 +95,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .kernels import track_accelerations
+
 SUPPORTS = ("ballasted", "slab")
 _BALLAST_FIELDS = ("half_sleeper_mass", "half_sleeper_effective_support_length", "sleeper_width",
                    "ballast_density", "ballast_E", "ballast_damping", "ballast_shear_stiffness",
@@ -257,7 +259,7 @@ class Track:
         self.x_sleepers = (np.arange(n) + 0.5) * a
         self.wavenumbers = np.arange(1, self.n_modes + 1) * np.pi / self.length
         self.omega2 = p.rail_E * p.rail_I / p.rail_mass_per_length * self.wavenumbers**4
-        self._norm = math.sqrt(2.0 / (p.rail_mass_per_length * self.length))
+        self.mode_norm = math.sqrt(2.0 / (p.rail_mass_per_length * self.length))
         self.Phi = self.mode_shapes(self.x_sleepers)
         self.ballasted = p.support == "ballasted"
         self.n_dof = self.n_modes + (2 * n if self.ballasted else 0)
@@ -268,11 +270,19 @@ class Track:
             self._cb, self._cf = p.ballast_damping, p.subgrade_damping
             self._kw, self._cw = p.ballast_shear_stiffness, p.ballast_shear_damping
         self._T = self._shift_operator(p.recentre_bays)
+        # The tables of the compiled accelerations (kernels.track_accelerations): Phi and its
+        # transpose both C-contiguous, so that both products run along rows.
+        support = [p.pad_stiffness, p.pad_damping]
+        if self.ballasted:
+            support += [self._ms, self._mb, self._kb, self._cb, self._kf, self._cf, self._kw,
+                        self._cw]
+        self.kernel_tables = (self.Phi, np.ascontiguousarray(self.Phi.T), self.omega2,
+                              np.array(support))
 
     def mode_shapes(self, x) -> np.ndarray:
         """psi_k(x): (*x.shape, N) for window-local x [m]."""
-        return self._norm * np.sin(np.multiply.outer(np.asarray(x, dtype=float),
-                                                     self.wavenumbers))
+        return self.mode_norm * np.sin(np.multiply.outer(np.asarray(x, dtype=float),
+                                                         self.wavenumbers))
 
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Dense M, C, K: (n_dof, n_dof) of Eq. 17 (for statics and eigen-analysis)."""
@@ -297,24 +307,13 @@ class Track:
         return M, C, K
 
     def accelerations(self, u: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
-        """out[:] = M^-1 (-C v - K u): the accelerations without the wheel loads."""
-        p, N, Phi = self.params, self.n_modes, self.Phi
-        q = u[:N]
-        w, wv = Phi @ q, Phi @ v[:N]
-        if not self.ballasted:
-            out[:] = -self.omega2 * q - Phi.T @ (p.pad_stiffness * w + p.pad_damping * wv)
-            return
-        n = self.n_sleepers
-        zs, zb, zsv, zbv = u[N:N + n], u[N + n:], v[N:N + n], v[N + n:]
-        fr = p.pad_stiffness * (w - zs) + p.pad_damping * (wv - zsv)
-        fb = self._kb * (zs - zb) + self._cb * (zsv - zbv)
-        e = self._kw * zb + self._cw * zbv  # the shear force is the discrete Laplacian of e
-        sh = 2.0 * e
-        sh[1:] -= e[:-1]
-        sh[:-1] -= e[1:]
-        out[:N] = -self.omega2 * q - Phi.T @ fr
-        out[N:N + n] = (fr - fb) / self._ms
-        out[N + n:] = (fb - self._kf * zb - self._cf * zbv - sh) / self._mb
+        """out[:] = M^-1 (-C v - K u): the accelerations without the wheel loads (compiled:
+        ``kernels.track_accelerations``, the code the vehicle-track sub-steps run)."""
+        a = np.empty(self.n_dof)
+        track_accelerations(np.ascontiguousarray(u, dtype=float),
+                            np.ascontiguousarray(v, dtype=float), a, *self.kernel_tables,
+                            np.empty(self.n_modes), *np.empty((3, self.n_sleepers)))
+        out[:] = a
 
     def load_vector(self, x, forces) -> np.ndarray:
         """(n_dof,) generalised force of point loads ``forces`` [N, + DOWN] at window-local

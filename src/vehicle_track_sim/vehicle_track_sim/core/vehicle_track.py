@@ -27,7 +27,9 @@ For the whole state X = (vehicle (10), track (n_dof)) with sub-step h:
 
 (psi = phi = 0 on the first step: here A_{-1} = A_0 = 0 from static equilibrium). Explicit, so
 the Hertz law and contact loss need no iteration. One coupling step dt holds
-n_sub = ceil(dt / substep) sub-steps of h = dt / n_sub.
+n_sub = ceil(dt / substep) sub-steps of h = dt / n_sub. They run in one compiled call
+(``kernels.substeps``, which spells out the equations as computed); ``trial`` evaluates the
+irregularity at the wheel positions of all of them beforehand, in one call of ``profile``.
 
 Stability: for one mode x'' + 2 xi omega x' + omega^2 x = 0 the method is stable while
 omega h <= Omega_c(xi), with Omega_c(0) = 2 (1.64 at xi = 0.1, 0.83 at 0.5: the velocity is
@@ -55,10 +57,10 @@ import numbers
 import numpy as np
 from scipy.linalg import eigh
 
+from .kernels import PHI, PSI, substeps
 from .track import Track, TrackParams
 from .vehicle import N_DOF as NV, Vehicle, VehicleParams
 
-PSI = PHI = 0.5
 STABILITY_SAFETY = 0.85  # stable_substep / modal estimate (module docstring)
 _WHEELSETS = slice(6, 10)
 
@@ -135,6 +137,12 @@ class VehicleTrack:
         self._wheel_acc = 2.0 * minv[_WHEELSETS]
         self._q = slice(NV, NV + self.track.n_modes)
         self.n_dof = NV + self.track.n_dof
+        # what the compiled sub-steps read (kernels.substeps), prepared once
+        tr = self.track
+        self._kernel = ((self._Dk, self._Dc, self._roof_acc, self._wheel_acc),
+                        tr.kernel_tables, (self.delta0, self.G, self.P0),
+                        (tr.wavenumbers[0], tr.mode_norm, np.empty((4, tr.n_modes))),
+                        (np.empty(tr.n_modes), *np.empty((3, tr.n_sleepers))))
 
         # Window start j0 a: the car centre within half a bay of the window centre.
         self._j0 = round((self.x0 - 0.5 * self.track.length) / track.sleeper_spacing)
@@ -231,17 +239,6 @@ class VehicleTrack:
         delta = self.delta0 + w + r - s["X"][_WHEELSETS]
         return dict(f=(np.maximum(delta, 0.0) / self.G) ** 1.5, w=w, xw=xw)
 
-    def _accelerations(self, X, V, S, r, roof_force, out) -> tuple[np.ndarray, np.ndarray]:
-        """out[:] = A(X, V); returns the wheel-rail forces and rail deflections."""
-        w = S @ X[self._q]
-        delta = self.delta0 + w + r - X[_WHEELSETS]
-        f = (np.maximum(delta, 0.0) / self.G) ** 1.5
-        out[:NV] = self._Dk @ X[:NV] + self._Dc @ V[:NV] + self._roof_acc * roof_force
-        out[_WHEELSETS] += self._wheel_acc * (f - self.P0)
-        self.track.accelerations(X[NV:], V[NV:], out[NV:])
-        out[self._q] -= f @ S
-        return f, w
-
     def trial(self, t_next: float, roof_force: float = 0.0) -> tuple[float, float]:
         """Advance to ``t_next`` = t + dt under the pantograph's roof force ``roof_force``
         [N, + up, dynamic part] without committing. Returns (roof_z [m], roof_v [m/s])."""
@@ -254,15 +251,12 @@ class VehicleTrack:
         t = s0["t"] + h * np.arange(1, n_sub + 1)
         t[-1] = t_next
         xw = self._wheel_x(t)
-        r = np.asarray(self.irregularity.profile(xw), dtype=float)
-        S = self.track.mode_shapes(xw - self._window_start(s0["j0"]))
+        r = np.ascontiguousarray(self.irregularity.profile(xw), dtype=float)
         X, V, A, Ap = (s0[k].copy() for k in ("X", "V", "A", "Ap"))
-        ca, cp, va, vp = (0.5 + PSI) * h * h, PSI * h * h, (1.0 + PHI) * h, PHI * h
-        for k in range(n_sub):
-            X += h * V + ca * A - cp * Ap
-            V += va * A - vp * Ap
-            A, Ap = Ap, A
-            f, w = self._accelerations(X, V, S[k], r[k], roof_force, out=A)
+        f, w = np.empty(4), np.empty(4)
+        vehicle, track, contact, modes, work = self._kernel
+        substeps(X, V, A, Ap, xw - self._window_start(s0["j0"]), r, roof_force, h, vehicle,
+                 track, contact, modes, f, w, work)
         self._pending = dict(t=float(t_next), j0=s0["j0"], X=X, V=V, A=A, Ap=Ap, f=f, w=w,
                              xw=xw[-1])
         self._view = self._pending
