@@ -2,7 +2,8 @@
 
 ``substeps`` runs Zhai's explicit method (``vehicle_track``, psi = phi = 1/2) over all the
 sub-steps of one coupling step in one call; ``track_accelerations`` is the track's part of the
-accelerations (also behind ``track.Track.accelerations``). The matrices and tables are prepared once in
+accelerations (also behind ``track.Track.accelerations``) and ``shift_window`` the move of the
+track window (behind ``track.Track.shifted``). The matrices and tables are prepared once in
 Python (``Track`` and ``VehicleTrack`` constructors); the wheel positions and irregularity
 heights of a coupling step's sub-steps once per coupling step (``VehicleTrack.trial``), so that
 any irregularity object with a ``profile(x)`` method serves. One call per coupling step
@@ -205,3 +206,20 @@ def substeps(X, V, A, Ap, x, r, roof_force, h, vehicle, track, contact, modes, f
         mode_shapes(x[n], kappa, norm, S)
         accelerations(X, V, A, S, r[n], roof_force, vehicle, track, contact, f, w, work)
 
+
+@njit(cache=True, error_model="numpy")
+def shift_window(u, out, TT, n_sleepers, m):
+    """out[:] = the track state ``u`` (or its velocity or acceleration) in the window moved
+    ``m`` bays forward (track.Track.shifted, track module docstring): q' = T q with ``TT`` =
+    T^T C-contiguous, the sleeper and ballast states m seats back, the m seats entering at the
+    front at rest."""
+    N, n = TT.shape[0], n_sleepers
+    for k in range(N):
+        out[k] = 0.0
+    add_product(out[:N], TT, u[:N])
+    if u.size > N:  # ballasted: Zs, then Zb
+        for layer in (N, N + n):
+            for i in range(n - m):
+                out[layer + i] = u[layer + m + i]
+            for i in range(n - m, n):
+                out[layer + i] = 0.0

@@ -95,7 +95,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .kernels import track_accelerations
+from .kernels import shift_window, track_accelerations
 
 SUPPORTS = ("ballasted", "slab")
 _BALLAST_FIELDS = ("half_sleeper_mass", "half_sleeper_effective_support_length", "sleeper_width",
@@ -270,6 +270,7 @@ class Track:
             self._cb, self._cf = p.ballast_damping, p.subgrade_damping
             self._kw, self._cw = p.ballast_shear_stiffness, p.ballast_shear_damping
         self._T = self._shift_operator(p.recentre_bays)
+        self._TT = np.ascontiguousarray(self._T.T)  # for kernels.shift_window
         # The tables of the compiled accelerations (kernels.track_accelerations): Phi and its
         # transpose both C-contiguous, so that both products run along rows.
         support = [p.pad_stiffness, p.pad_damping]
@@ -340,13 +341,12 @@ class Track:
         w = np.tile(0.5 * a * wg, self.n_sleepers - m) * self.params.rail_mass_per_length
         return (self.mode_shapes(x - s) * w[:, None]).T @ self.mode_shapes(x)
 
-    def shifted(self, u: np.ndarray) -> np.ndarray:
+    def shifted(self, u: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """State u (or v, a) of this window expressed in the window moved ``recentre_bays``
-        bays forward; the seats entering at the front start at rest."""
-        N, n, m = self.n_modes, self.n_sleepers, self.params.recentre_bays
-        out = np.zeros_like(u)
-        out[:N] = self._T @ u[:N]
-        if self.ballasted:
-            for layer in (slice(N, N + n), slice(N + n, N + 2 * n)):
-                out[layer][:n - m] = u[layer][m:]
+        bays forward; the seats entering at the front start at rest. Into ``out`` if given
+        (not ``u`` itself)."""
+        if out is None:
+            out = np.empty(self.n_dof)
+        shift_window(np.ascontiguousarray(u, dtype=float), out, self._TT, self.n_sleepers,
+                     self.params.recentre_bays)
         return out

@@ -91,8 +91,10 @@ def zhai_stable_step(omega: np.ndarray, xi: np.ndarray, rtol: float = 1e-6) -> f
 
 
 def _number(name: str, value, low: float | None = None, inclusive: bool = True) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) \
-            or not math.isfinite(value):
+    # a finite float (numpy's included) passes without the slower check against numbers.Real
+    if not (isinstance(value, float) and math.isfinite(value)) and (
+            isinstance(value, bool) or not isinstance(value, numbers.Real)
+            or not math.isfinite(value)):
         raise ValueError(f"{name}: must be a finite number, got {value!r}")
     if low is not None and (value < low or (value == low and not inclusive)):
         raise ValueError(f"{name}: must be {'>=' if inclusive else '>'} {low:g}, got {value!r}")
@@ -124,6 +126,7 @@ class VehicleTrack:
         self.vehicle, self.track = Vehicle(vehicle), Track(track)
         self._n_sub = max(1, math.ceil(self.dt / self.substep * (1.0 - 1e-9)))
         self._h = self.dt / self._n_sub
+        self._sub_t = self._h * np.arange(1, self._n_sub + 1)  # sub-step ends from t
 
         p = vehicle
         self.P0, self.G = p.static_wheel_load, p.hertz_constant
@@ -247,16 +250,15 @@ class VehicleTrack:
             raise ValueError(f"t_next: must be t + dt = {s0['t'] + self.dt!r} s, "
                              f"got {t_next!r}")
         roof_force = _number("roof_force", roof_force)
-        h, n_sub = self._h, self._n_sub
-        t = s0["t"] + h * np.arange(1, n_sub + 1)
+        t = s0["t"] + self._sub_t
         t[-1] = t_next
-        xw = self._wheel_x(t)
+        xw = np.add.outer(self.x0 + self.speed * t, self._offsets)  # as _wheel_x(t)
         r = np.ascontiguousarray(self.irregularity.profile(xw), dtype=float)
-        X, V, A, Ap = (s0[k].copy() for k in ("X", "V", "A", "Ap"))
+        X, V, A, Ap = s0["X"].copy(), s0["V"].copy(), s0["A"].copy(), s0["Ap"].copy()
         f, w = np.empty(4), np.empty(4)
         vehicle, track, contact, modes, work = self._kernel
-        substeps(X, V, A, Ap, xw - self._window_start(s0["j0"]), r, roof_force, h, vehicle,
-                 track, contact, modes, f, w, work)
+        substeps(X, V, A, Ap, xw - self._window_start(s0["j0"]), r, roof_force, self._h,
+                 vehicle, track, contact, modes, f, w, work)
         self._pending = dict(t=float(t_next), j0=s0["j0"], X=X, V=V, A=A, Ap=Ap, f=f, w=w,
                              xw=xw[-1])
         self._view = self._pending
@@ -271,7 +273,9 @@ class VehicleTrack:
         while (self.x0 + self.speed * s["t"]
                - self._window_start(s["j0"]) - 0.5 * self.track.length) >= 0.5 * m * a:
             for key in ("X", "V", "A", "Ap"):
-                s[key] = np.concatenate((s[key][:NV], self.track.shifted(s[key][NV:])))
+                moved = s[key].copy()
+                self.track.shifted(s[key][NV:], out=moved[NV:])
+                s[key] = moved
             s["j0"] += m
         self._state = self._view = s
 
@@ -323,11 +327,15 @@ class VehicleTrack:
 
     @property
     def roof_z(self) -> float:
-        return float(self._roof @ self._view["X"][:NV])
+        """[m] Zc + x_p bc."""
+        X = self._view["X"]
+        return float(X[0] + self.pantograph_offset * X[1])
 
     @property
     def roof_v(self) -> float:
-        return float(self._roof @ self._view["V"][:NV])
+        """[m/s] Zc' + x_p bc'."""
+        V = self._view["V"]
+        return float(V[0] + self.pantograph_offset * V[1])
 
     @property
     def wheel_rail_forces(self) -> np.ndarray:
