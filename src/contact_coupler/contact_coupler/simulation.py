@@ -12,7 +12,10 @@ module docstring of scenario.py has the measurement).
 from __future__ import annotations
 
 import resource
+import signal
+import threading
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -32,6 +35,7 @@ class PartnerLost(RuntimeError):
 
 SPEED_RATIO_WARNING = 0.7  # v/c above which the line's dynamic amplification grows sharply
 RUNAWAY_FORCE_N = 1.0e4  # a contact force this large means the solution has run away
+HELD_SIGNALS = {signal.SIGINT, signal.SIGTERM}  # while a step is handed to the observers
 
 
 @dataclass(frozen=True)
@@ -182,9 +186,12 @@ def run(s: Scenario, progress=None, observers=(), link=None) -> RunResult:
                 raise CouplingDivergence(
                     f"t = {r.t:.4f} s, x = {r.x:.2f} m: contact force {r.contact_force:.3g} N "
                     f"exceeds {RUNAWAY_FORCE_N:g} N; the solution has run away")
-            done = k
-            if observers:
-                _notify(observers, k, t, x, fc, zh, zw, it, sup, veh, nodes)
+            # a step counts as done once every observer has it: Ctrl-C is held back meanwhile,
+            # so that no observer misses a step that the outputs contain
+            with _signals_held():
+                done = k
+                if observers:
+                    _notify(observers, k, t, x, fc, zh, zw, it, sup, veh, nodes)
             if progress is not None and k % 200 == 0:
                 progress(k / n)
     except (CatenaryDivergence, CouplingDivergence, CableConvergenceError) as e:
@@ -228,6 +235,19 @@ def run(s: Scenario, progress=None, observers=(), link=None) -> RunResult:
     if unexpected is not None:
         raise unexpected
     return result
+
+
+@contextmanager
+def _signals_held():
+    """Hold SIGINT and SIGTERM back (they are delivered on leaving) in the main thread."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    held = signal.pthread_sigmask(signal.SIG_BLOCK, HELD_SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, held)
 
 
 def _notify(observers, k, t, x, fc, zh, zw, it, sup, veh, nodes) -> None:
