@@ -695,7 +695,8 @@ def _reference_lines(cases: list[dict], reference: tuple[list[dict], str],
         lines.append(f"| {label} | {fmt(v_ref) if v_ref is not None else '-'} | {fmt(v_now)} "
                      f"| {ratio} | {_met(ok(v_now))} |")
 
-    scenarios = [s for s in REFERENCE_SCENARIOS + (QUICK_SCENARIO,) if s in now]
+    # the scenarios that the reference ran (without one, those it would have run)
+    scenarios = [r["scenario"] for r in refs] or [s for s in REFERENCE_SCENARIOS if s in now]
     main_case = scenarios[0] if scenarios else TARGET_SCENARIO
     for scenario in scenarios:
         row(f"`{scenario}`{short}: real-time factor on one core >= {TARGET_RTF:g}",
@@ -752,7 +753,8 @@ def _scaling_lines(scaled: list[dict]) -> list[str]:
         rss = np.array([r["peak_rss_mib"] for r in rows])
         (a, b), (c, d) = np.polyfit(u, ms, 1), np.polyfit(u, rss, 1)
         worst = float(np.max(np.abs(a * u + b - ms) / ms))
-        lines += [f"Least-squares lines: ms/step = {1e3 * a:.4f} per 1000 unknowns + {b:.3f} "
+        lines += [f"Least-squares lines: ms/step = {1e3 * a:.4f} per 1000 unknowns "
+                  f"{'+' if b >= 0 else '-'} {abs(b):.3f} "
                   f"(the largest deviation of a row from it: {100 * worst:.0f} %); peak RSS = "
                   f"{1e3 * c:.2f} MiB per 1000 unknowns + {d:.0f} MiB (the interpreter and "
                   "its libraries).", ""]
