@@ -68,6 +68,27 @@ from .cable import _update
 LOCAL_MAX = 8  # local iterations before a global one is tried again
 
 
+@njit(cache=True, inline="always")
+def _sym3(K, k, d0, d1, d2):
+    """Row k of ``K`` as the symmetric 3x3 (k00, k01, k02, k11, k12, k22), times d."""
+    return (K[k, 0] * d0 + K[k, 1] * d1 + K[k, 2] * d2,
+            K[k, 1] * d0 + K[k, 3] * d1 + K[k, 4] * d2,
+            K[k, 2] * d0 + K[k, 4] * d1 + K[k, 5] * d2)
+
+
+@njit(cache=True, inline="always")
+def _add_pair(r, a0, a1, a2, b0, b1, b2, g0, g1, g2, in_a, in_b):
+    """A two-node member's force g: ``r[a] += g``, ``r[b] -= g``, for the nodes in range."""
+    if in_a:
+        r[a0] += g0
+        r[a1] += g1
+        r[a2] += g2
+    if in_b:
+        r[b0] -= g0
+        r[b1] -= g1
+        r[b2] -= g2
+
+
 @njit(cache=True, error_model="numpy")
 def residual(x, state, out, cab, drop, lin, coef, contact, dofs, F, flin, R, N, rng):
     """Fill ``R`` (free DOFs), ``N`` (dropper forces) and ``out = (a, v, r, w)`` for the trial
@@ -128,18 +149,11 @@ def residual(x, state, out, cab, drop, lin, coef, contact, dofs, F, flin, R, N, 
             failed = k
         # node I feels -F and node J F - (0, 0, w L0); the element stiffness is
         # [[-K_F, K_F], [K_F, -K_F]], so (K v)_I = K_F (v_J - v_I) = -(K v)_J
-        d0, d1, d2 = v[q0] - v[p0], v[q1] - v[p1], v[q2] - v[p2]
-        g0 = F[k, 0] + ray_b * (KF0[k, 0] * d0 + KF0[k, 1] * d1 + KF0[k, 2] * d2)
-        g1 = F[k, 1] + ray_b * (KF0[k, 1] * d0 + KF0[k, 3] * d1 + KF0[k, 4] * d2)
-        g2 = F[k, 2] + ray_b * (KF0[k, 2] * d0 + KF0[k, 4] * d1 + KF0[k, 5] * d2)
-        if inp:
-            r[p0] += g0
-            r[p1] += g1
-            r[p2] += g2
+        c0, c1_, c2_ = _sym3(KF0, k, v[q0] - v[p0], v[q1] - v[p1], v[q2] - v[p2])
+        _add_pair(r, p0, p1, p2, q0, q1, q2, F[k, 0] + ray_b * c0, F[k, 1] + ray_b * c1_,
+                  F[k, 2] + ray_b * c2_, inp, inq)
         if inq:
-            r[q0] -= g0
-            r[q1] -= g1
-            r[q2] -= g2 - w[k] * L0[k]
+            r[q2] += w[k] * L0[k]
     for k in range(dL0.size):
         t0, t1, t2, b0, b1, b2 = TB[k, 0], TB[k, 1], TB[k, 2], TB[k, 3], TB[k, 4], TB[k, 5]
         inp, inq = lo <= t0 < hi, lo <= b0 < hi
@@ -150,18 +164,9 @@ def residual(x, state, out, cab, drop, lin, coef, contact, dofs, F, flin, R, N, 
         Nk = max(dEA[k] * (ld - dL0[k]) / dL0[k], 0.0)
         N[k] = Nk
         s = Nk / ld  # the top node is pulled down towards the bottom, the bottom up
-        d0, d1, d2 = v[t0] - v[b0], v[t1] - v[b1], v[t2] - v[b2]
-        g0 = ray_b * (Kd0[k, 0] * d0 + Kd0[k, 1] * d1 + Kd0[k, 2] * d2) - s * e0
-        g1 = ray_b * (Kd0[k, 1] * d0 + Kd0[k, 3] * d1 + Kd0[k, 4] * d2) - s * e1
-        g2 = ray_b * (Kd0[k, 2] * d0 + Kd0[k, 4] * d1 + Kd0[k, 5] * d2) - s * e2
-        if inp:
-            r[t0] += g0
-            r[t1] += g1
-            r[t2] += g2
-        if inq:
-            r[b0] -= g0
-            r[b1] -= g1
-            r[b2] -= g2
+        c0, c1_, c2_ = _sym3(Kd0, k, v[t0] - v[b0], v[t1] - v[b1], v[t2] - v[b2])
+        _add_pair(r, t0, t1, t2, b0, b1, b2, ray_b * c0 - s * e0, ray_b * c1_ - s * e1,
+                  ray_b * c2_ - s * e2, inp, inq)
     # K_lin (u + beta_R v): the bending stencils' and support springs' force and damping
     for k in range(st_w.size):
         p0, p1, p2 = st_dof[k, 0], st_dof[k, 1], st_dof[k, 2]
