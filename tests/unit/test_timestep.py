@@ -158,7 +158,7 @@ def _compiled_residual(c, x, un, vn, an, fc, za, zb, Na, Nb, rng=None, R=None, F
     state = (c._x_static, un, vn, an, c._r_old, c._M, c._f_const)
     F = c._F_el.copy() if F is None else F
     timestep.residual(x, state, out, c._cab, c._drop, c._lin, c._coef,
-                      (za, zb, Na, Nb, fc, False, 0.0, 0.0), c._dofs, F, flin, R, N,
+                      (za, zb, Na, Nb, fc, False, 0.0, 0.0), c.free, F, flin, R, N,
                       (0, n, 0, c.free.size) if rng is None else rng)
     return R, N, F, out
 

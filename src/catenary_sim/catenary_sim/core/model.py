@@ -486,7 +486,6 @@ class Catenary:
         self._coef = (float(dt), float(b), float(gm), float(hht_alpha), float(a),
                       float(params.rayleigh_beta), float(self._cable_tol),
                       CABLE_FORCE_FRACTION * force_tol)
-        self._dofs = (self.free.astype(np.int64), np.asarray(m.fixed, np.int64))
         self._ctl = (float(force_tol), DYNAMIC_MAX_ITER, INCREMENT_FLOOR)
         self._fac = (self._lu.L, self._lu.dinv)
         nd = m.drop_top.size
@@ -707,7 +706,7 @@ class Catenary:
         status, it, local, res, fc, ns, element = newton(
             x, state, (a, v, r, wl), self._cab, self._drop, self._lin, self._coef,
             (za, zb, Na, Nb, float(contact_force), impedance is not None, z0, k_c),
-            self._dofs, F, self._flin, (R, N, slack, y),
+            self.free, F, self._flin, (R, N, slack, y),
             self._wood + (cpos, cwgt, cZ, -k_c), self._fac, self._local_window(x_contact),
             self._ctl)
         if status == 3:

@@ -90,7 +90,7 @@ def _add_pair(r, a0, a1, a2, b0, b1, b2, g0, g1, g2, in_a, in_b):
 
 
 @njit(cache=True, error_model="numpy")
-def residual(x, state, out, cab, drop, lin, coef, contact, dofs, F, flin, R, N, rng):
+def residual(x, state, out, cab, drop, lin, coef, contact, free, F, flin, R, N, rng):
     """Fill ``R`` (free DOFs), ``N`` (dropper forces) and ``out = (a, v, r, w)`` for the trial
     position ``x`` on the DOF range ``rng = (lo, hi, k_lo, k_hi)``: full DOFs [lo, hi) of whole
     nodes, free positions [k_lo, k_hi) of the free DOFs inside it. On a range, ``R`` and
@@ -98,7 +98,7 @@ def residual(x, state, out, cab, drop, lin, coef, contact, dofs, F, flin, R, N, 
     edge read ``v`` and ``w`` there). ``F`` (n_el, 3) is the cable
     forces' warm start, updated in place; ``flin = (Flin, mark, log, n_log)``: their last exact
     evaluations (n_el, 12) (``cable._update``) and the log of the rows changed (``mark`` (n_el,)
-    is 1 for a logged row, ``n_log`` (1,) the log's length); ``dofs = (free, fixed)``.
+    is 1 for a logged row, ``n_log`` (1,) the log's length); ``free``: the free DOFs.
 
     ``state = (x_static, u_n, v_n, a_n, r_n, M, f_const)``; ``cab = (IJ, L0, w, EA, KF0)``
     with ``IJ`` (n_el, 6) the DOFs of node I then J and ``KF0`` (n_el, 6) the static element
@@ -114,7 +114,6 @@ def residual(x, state, out, cab, drop, lin, coef, contact, dofs, F, flin, R, N, 
     forces did not converge or -1)."""
     xs, un, vn, an, rn, M, fconst = state
     a, v, r, wl = out
-    free, fixed = dofs
     Flin, mark, log, n_log = flin
     IJ, L0, w, EA, KF0 = cab
     TB, dL0, dEA, Kd0 = drop
@@ -305,7 +304,7 @@ def _woodbury(y, p, q, slack, ns, with_contact, wood, fac, alpha):
 
 
 @njit(cache=True, error_model="numpy")
-def newton(x, state, out, cab, drop, lin, coef, contact, dofs, F, flin, work, wood, fac,
+def newton(x, state, out, cab, drop, lin, coef, contact, free, F, flin, work, wood, fac,
            window, ctl):
     """Newton iterations of one trial from ``x`` (updated in place) until the largest
     out-of-balance force is at most ``ctl = (force_tol, max_iter, increment_floor)``.
@@ -324,13 +323,12 @@ def newton(x, state, out, cab, drop, lin, coef, contact, dofs, F, flin, work, wo
     R, N, slack, y = work
     force_tol, max_iter, floor = ctl
     alpha = coef[3]
-    free = dofs[0]
     nf = free.size
     Lw, dw, p, q = window[0], window[1], window[2], window[3]
     rng = (0, x.size, 0, nf)
     res, fc, ns, n_local, run = 0.0, 0.0, 0, 0, 0
     for it in range(max_iter):
-        _, fc, failed = residual(x, state, out, cab, drop, lin, coef, contact, dofs, F, flin,
+        _, fc, failed = residual(x, state, out, cab, drop, lin, coef, contact, free, F, flin,
                                  R, N, rng)
         if failed >= 0:
             return 3, it + 1, n_local, res, fc, ns, failed

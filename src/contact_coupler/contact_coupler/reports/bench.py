@@ -413,15 +413,15 @@ def _components(s) -> dict:
         simulation.run(s)
     finally:
         model.newton = original
-    (x, state, out, cab, drop, lin, coef, contact, dofs, F, flin, work, wood, fac, window,
+    (x, state, out, cab, drop, lin, coef, contact, free, F, flin, work, wood, fac, window,
      ctl) = captured["args"]
     R, N = work[0], work[1]
     lo, hi, k_lo, k_hi = window[4:8]
-    nf = dofs[0].size
+    nf = free.size
 
     def residual(rng):
         return lambda: timestep.residual(x.copy(), state, out, cab, drop, lin, coef, contact,
-                                         dofs, F.copy(), tuple(a.copy() for a in flin), R, N,
+                                         free, F.copy(), tuple(a.copy() for a in flin), R, N,
                                          rng)
 
     def copies():
@@ -451,7 +451,7 @@ def _components(s) -> dict:
     # what the predictor leaves: the largest out-of-balance force outside the window, and how
     # many cable elements had to be evaluated anew rather than updated in one step
     fl = tuple(a.copy() for a in flin)
-    timestep.residual(x.copy(), state, out, cab, drop, lin, coef, contact, dofs, F.copy(), fl,
+    timestep.residual(x.copy(), state, out, cab, drop, lin, coef, contact, free, F.copy(), fl,
                       R, N, (0, x.size, 0, nf))
     outside = np.ones(nf, bool)
     outside[window[2]:window[3]] = False
