@@ -15,7 +15,7 @@ import resource
 import signal
 import threading
 import time
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -187,8 +187,9 @@ def run(s: Scenario, progress=None, observers=(), link=None) -> RunResult:
                     f"t = {r.t:.4f} s, x = {r.x:.2f} m: contact force {r.contact_force:.3g} N "
                     f"exceeds {RUNAWAY_FORCE_N:g} N; the solution has run away")
             # a step counts as done once every observer has it: Ctrl-C is held back meanwhile,
-            # so that no observer misses a step that the outputs contain
-            with _signals_held():
+            # so that no observer misses a step that the outputs contain (two system calls a
+            # step, and only with observers)
+            with _signals_held() if observers else nullcontext():
                 done = k
                 if observers:
                     _notify(observers, k, t, x, fc, zh, zw, it, sup, veh, nodes)
