@@ -78,7 +78,3 @@ class BandedCholesky:
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         return _solve_rows(self.L, self.dinv, np.asarray(b, dtype=float), np.empty(self.n))
-
-    def solve_into(self, b: np.ndarray, out: np.ndarray) -> np.ndarray:
-        """``A^-1 b`` written into ``out`` (which may be ``b``)."""
-        return _solve_rows(self.L, self.dinv, b, out)
