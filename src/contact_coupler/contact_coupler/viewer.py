@@ -18,8 +18,15 @@ The vertical deformation of the drawn line and pan head is exaggerated ``exagger
 (default 20x) about the line's state at t = 0, for display only: z_shown = z0 + E (z - z0). The
 plots and the MCAP recording hold true values.
 
-The blueprint shows the 3D view over the contact-force and uplift plots, with the time panel
-"following" the newest data.
+- ``elevation/contact_wire/uplift``, ``elevation/messenger/uplift``: bar charts of the wires'
+  uplift over t = 0 [mm] (true values, not exaggerated) at their nodes along the framed
+  stretch, x [m] on the abscissa, and ``elevation/*/pantograph``: one bar at the pantograph's
+  position as high as its head's uplift; at the geometry rate. The elevation views are the
+  line engineer's picture of a passage.
+
+The blueprint shows the 3D view and the elevation view over the contact-force and uplift
+plots, with the time panel "following" the newest data; both views frame the stretch that the
+pantograph runs over (``x_range``), not the whole line.
 """
 
 from __future__ import annotations
@@ -43,6 +50,9 @@ TIMELINE = "sim_time"
 RAIL_HALF_GAUGE_M = 0.7175
 MAST_Y_M = -3.0
 BOW_HALF_WIDTH_M = 0.8
+PAN_BAR_M = 1.0  # width of the pantograph's bar in the elevation views [m]
+ELEVATION_VIEWS = {"contact_wire": "contact wire uplift [mm] along x [m]",
+                   "messenger": "messenger uplift [mm] along x [m]"}
 COLORS = {"messenger": (40, 170, 255), "contact_wire": (255, 90, 40),
           "droppers": (220, 220, 60), "supports": (150, 150, 150), "rails": (120, 120, 130),
           "pantograph": (60, 220, 90), "static": (90, 60, 50)}
@@ -81,7 +91,10 @@ def blueprint(has_vehicle: bool, x_range: tuple[float, float]):
     if has_vehicle:
         plots.append(rrb.TimeSeriesView(name="wheel-rail forces [kN]",
                                         origin="plots/wheel_rail_forces"))
-    return rrb.Blueprint(rrb.Vertical(view, rrb.Horizontal(*plots), row_shares=[3, 2]),
+    elevation = rrb.Horizontal(*(rrb.BarChartView(name=title, origin=f"elevation/{wire}")
+                                 for wire, title in ELEVATION_VIEWS.items()))
+    return rrb.Blueprint(rrb.Vertical(view, elevation, rrb.Horizontal(*plots),
+                                      row_shares=[3, 2, 2]),
                          rrb.TimePanel(timeline=TIMELINE, play_state="following"),
                          collapse_panels=True)
 
@@ -112,6 +125,7 @@ class RerunView:
 
         self.rr = rr
         self.has_vehicle = has_vehicle
+        self.x_range = x_range
         rec = rr.RecordingStream("railcat", recording_id=f"{self.name}-{time.time_ns()}")
         bp = blueprint(has_vehicle, x_range)
         if self.mode == "save":
@@ -155,6 +169,14 @@ class RerunView:
                                                  radii=rr.Radius.ui_points(1.5)), static=True)
         rec.log("line/static/contact_wire", rr.LineStrips3D(
             [cw0], colors=COLORS["static"], radii=rr.Radius.ui_points(1.0)), static=True)
+        # the elevation view's nodes: those in the framed stretch
+        f0, f1 = self.x_range
+        self.elevation = {}
+        for name, xyz in (("messenger", mw0), ("contact_wire", cw0)):
+            keep = np.flatnonzero((xyz[:, 0] >= f0) & (xyz[:, 0] <= f1))
+            x = xyz[keep, 0]
+            width = np.gradient(x) if x.size > 1 else np.ones(x.size)
+            self.elevation[name] = (keep, x.astype(np.float32), width.astype(np.float32))
 
     # -- data ------------------------------------------------------------------------------
 
@@ -174,6 +196,15 @@ class RerunView:
         rec.log("pantograph/head", rr.LineStrips3D(
             [[(head_x, -BOW_HALF_WIDTH_M, z), (head_x, BOW_HALF_WIDTH_M, z)]],
             colors=COLORS["pantograph"], radii=rr.Radius.ui_points(4.0)))
+        for name, xyz in (("contact_wire", cw), ("messenger", mw)):
+            keep, x, width = self.elevation[name]
+            rec.log(f"elevation/{name}/uplift", rr.BarChart(
+                1e3 * (np.asarray(xyz)[keep, 2] - z0[name][keep]), color=COLORS[name],
+                abscissa=x, widths=width))
+        pan = rr.BarChart([1e3 * (head_z - zc0)], color=COLORS["pantograph"],
+                          abscissa=[head_x], widths=[PAN_BAR_M])
+        for name in ELEVATION_VIEWS:
+            rec.log(f"elevation/{name}/pantograph", pan)
 
     def scalars(self, t, x, force, z_wire, z_head, car_body_z=None,
                 wheel_rail_forces=None) -> None:
@@ -258,8 +289,10 @@ class RerunViewer:
         self.drops = np.column_stack([line.drop_top, line.drop_bot])
         has_vehicle = getattr(scenario, "vehicle_track", None) is not None
         sim = scenario.simulation
-        self.view.open(has_vehicle, (float(n0[line.cw_nodes[0], 0]),
-                                     float(n0[line.cw_nodes[-1], 0])))
+        # frame the stretch the pantograph runs over, within the line
+        x_line = (float(n0[line.cw_nodes[0], 0]), float(n0[line.cw_nodes[-1], 0]))
+        self.view.open(has_vehicle, (max(x_line[0], float(sim.start_position)),
+                                     min(x_line[1], float(sim.end_position))))
         self.view.static(n0[line.mw_nodes], n0[line.cw_nodes], n0[self.drops],
                          n0[np.column_stack([line.mw_supports, line.cw_supports])])
         self.view.text("scenario", f"**{scenario.name}** at {sim.speed_kmh:g} km/h, "
