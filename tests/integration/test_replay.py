@@ -17,7 +17,21 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))  # importlib mode: the shared run's module
 from test_recording import railcat, recorded_run, venv_tool  # noqa: E402
 
-from contact_coupler.replay import read_messages, topics_of  # noqa: E402
+from contact_coupler.recording import mcap_file  # noqa: E402
+
+
+def read_messages(bag):
+    """(topic, message type, log time [ns], CDR bytes) of every message, by ``mcap``'s own
+    reader: the expectation does not come from the replay's reader."""
+    from mcap.reader import make_reader
+
+    with open(mcap_file(bag), "rb") as f:
+        for schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
+            yield channel.topic, schema.name, message.log_time, message.data
+
+
+def topics_of(bag) -> dict[str, str]:
+    return {topic: msgtype for topic, msgtype, _, _ in read_messages(bag)}
 
 
 @pytest.fixture(scope="module")
