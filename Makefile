@@ -35,7 +35,7 @@ $(STAMP): requirements.txt $(PACKAGE_META)
 	touch $@
 
 run: venv
-	$(VENV)/bin/railcat run $(SCENARIO) --out $(OUT) --graph
+	$(VENV)/bin/railcat run $(SCENARIO) --out $(OUT) --graph --record --rerun save
 
 test: venv
 	$(PY) -m pytest -q tests

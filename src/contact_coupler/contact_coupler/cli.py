@@ -263,9 +263,11 @@ def run_and_report(s, out: Path, overrides: list[str], quiet: bool = False, link
     except OSError as e:
         _error(f"cannot write the outputs to {out}: {e}")
         return EXIT_FAILED
-    _print_statistics(result)
+    _print_statistics(result, bool(overrides))
     print("wrote " + ", ".join(str(p) for p in [*written, *written_paths(observers)]),
           flush=True)
+    for line in _open_commands(observers):
+        print(line)
     for warning in result.warnings:
         print(f"railcat: WARNING: {warning}", file=sys.stderr)
     if result.failure is None:
@@ -318,23 +320,51 @@ def _clock(seconds: float) -> str:
     return f"{hours}:{minutes:02d}:{sec:02d}" if hours else f"{minutes:02d}:{sec:02d}"
 
 
-def _print_statistics(result) -> None:
+def _print_statistics(result, overridden: bool = False) -> None:
+    """The statistics; for an EN 50318:2002 reference scenario each beside its acceptance
+    range, inside or outside (as VALIDATION.md shows them)."""
     from .core.stats import STAT_KEYS
+    from .reports.validation import acceptance_ranges
     from .simulation import evaluation_window
 
     s = result.scenario
     x0, x1 = evaluation_window(s)
+    ranges = acceptance_ranges(s.name)
     print(f"contact force statistics, {_spans(s)} ({x0:g}-{x1:g} m), low-pass "
-          f"{s.evaluation.cutoff_hz:g} Hz:")
+          f"{s.evaluation.cutoff_hz:g} Hz" + (
+              ", beside the EN 50318:2002 acceptance ranges" + (
+                  " (of the reference case: this run has overrides)" if overridden else "")
+              if ranges else "") + ":")
     if result.stats is None:
         print(f"  no statistics: the run stopped at x = {result.x[-1]:.2f} m, before the end "
               f"of the evaluation window; {STATS_FILE} holds null")
         return
     width = max(len(_STAT_LABELS.get(k, k)) for k in STAT_KEYS)
+    inside = 0
     for key in STAT_KEYS:
         value, unit = result.stats[key], _UNITS.get(key.rsplit("_", 1)[-1], "")
         shown = "n/a" if value is None else f"{value:10.2f} {unit}"
-        print(f"  {_STAT_LABELS.get(key, key):<{width}}  {shown}")
+        line = f"  {_STAT_LABELS.get(key, key):<{width}}  {shown}"
+        if ranges and key in ranges:
+            lo, hi = ranges[key]
+            ok = value is not None and lo - 1e-9 <= value <= hi + 1e-9
+            inside += ok
+            line = f"{line:<{width + 20}}  range {lo:g} - {hi:g}  {'inside' if ok else 'OUTSIDE'}"
+        print(line)
+    if ranges:
+        print(f"  {inside} of {len(ranges)} statistics inside their EN 50318:2002 ranges")
+
+
+def _open_commands(observers) -> list[str]:
+    """The commands that open what the observers wrote: the recording and the .rrd."""
+    lines = []
+    for path in written_paths(observers):
+        if path.suffix == ".rrd":
+            lines.append(f"open the 3D view:  rerun {path}")
+        elif path.is_dir() or path.suffix == ".mcap":
+            lines.append(f"replay the recording on ROS 2 (and in Rerun):  "
+                         f"railcat replay {path} --rerun spawn")
+    return lines
 
 
 def _spans(s) -> str:

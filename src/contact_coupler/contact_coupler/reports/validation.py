@@ -52,6 +52,17 @@ EN2002_WANG = {
     300: dict(mean_N=118.7, std_N=32.8, stat_max_N=213.2, stat_min_N=19.2, max_N=195.4,
               min_N=54.7, uplift_at_support_mm=59.7),
 }
+# the scenarios that are the EN 50318:2002 reference case at each speed of EN2002_RANGES
+EN2002_SCENARIOS = {f"en50318-2002-{v}": v for v in EN2002_RANGES}
+
+
+def acceptance_ranges(scenario_name: str) -> dict | None:
+    """The EN 50318:2002 acceptance ranges {statistic: (lo, hi)} of a reference scenario, or
+    None for a scenario that is not one."""
+    v = EN2002_SCENARIOS.get(scenario_name)
+    return None if v is None else EN2002_RANGES[v]
+
+
 # EN 50318:2018 ranges for pantograph 1 and the seed's own results (seed Table 1)
 EN2018_RANGES = {
     275: dict(mean_N=(141.5, 146.5), std_N=(31.9, 34.8), std_0_5Hz_N=(26.4, 28.9),
