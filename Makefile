@@ -8,8 +8,9 @@ PACKAGES := catenary_sim vehicle_track_sim contact_coupler
 PACKAGE_META := $(foreach p,$(PACKAGES),src/$(p)/setup.py src/$(p)/setup.cfg src/$(p)/package.xml)
 # The stamp lives inside .venv so that deleting .venv also forgets the install.
 STAMP := $(VENV)/.railcat-installed
-# Debian packages the tests need: the Vulkan software renderer for headless Rerun screenshots.
-SYSTEM_PACKAGES := mesa-vulkan-drivers
+# Debian packages the tests need: the Vulkan software renderer for headless Rerun screenshots,
+# and Chromium for the web viewer's test in a browser.
+SYSTEM_PACKAGES := mesa-vulkan-drivers chromium
 SYSTEM_STAMP := $(VENV)/.railcat-system-deps
 
 SCENARIO ?= en50318-2002-300

@@ -156,7 +156,7 @@ def test_serve_keeps_the_run_for_a_viewer_that_connects_afterwards(tmp_path):
 
     port = free_port()
     r = railcat("run", SHORT_LINE, "--out", tmp_path, "--rerun", "serve", "--rerun-address",
-                f"127.0.0.1:{port}", "--quiet")
+                f"127.0.0.1:{port}", "--rerun-web-port", free_port(), "--quiet")
     assert r.returncode == 0, r.stderr
     pid = int(re.search(r"server pid (\d+)", r.stderr).group(1))
     try:

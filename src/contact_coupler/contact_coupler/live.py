@@ -16,7 +16,8 @@ import argparse
 from pathlib import Path
 
 from .recording import DEFAULT_GEOMETRY_HZ, McapRecorder, ObserverError, stride
-from .viewer import DEFAULT_ADDRESS, DEFAULT_EXAGGERATION, MODES, RerunView, RerunViewer
+from .viewer import (DEFAULT_ADDRESS, DEFAULT_EXAGGERATION, DEFAULT_WEB_PORT, MODES, RerunView,
+                     RerunViewer)
 
 RECORDINGS_DIR = "recordings"
 
@@ -47,6 +48,9 @@ def add_viewer_arguments(g) -> None:
     g.add_argument("--rerun-address", metavar="ADDR", default=None,
                    help="HOST:PORT (or a rerun+http://HOST:PORT/proxy URL) to serve on or "
                         f"connect to (default {DEFAULT_ADDRESS})")
+    g.add_argument("--rerun-web-port", metavar="PORT", type=int, default=DEFAULT_WEB_PORT,
+                   help="with --rerun serve: the port of the web viewer it hosts over HTTP "
+                        f"(default {DEFAULT_WEB_PORT})")
     g.add_argument("--exaggeration", metavar="E", type=float, default=DEFAULT_EXAGGERATION,
                    help="vertical exaggeration of the deformation in the viewer, display only "
                         f"(default {DEFAULT_EXAGGERATION:g})")
@@ -64,6 +68,7 @@ def observers_from_args(args: argparse.Namespace, out_dir: Path, scenario) -> li
                           geometry_hz=getattr(args, "geometry_hz", DEFAULT_GEOMETRY_HZ),
                           scalar_hz=getattr(args, "scalar_hz", None),
                           exaggeration=getattr(args, "exaggeration", DEFAULT_EXAGGERATION),
+                          web_port=getattr(args, "rerun_web_port", DEFAULT_WEB_PORT),
                           scenario_text=scenario_text)
 
 
@@ -72,6 +77,7 @@ def make_observers(out_dir: Path, scenario, *, record: Path | str | bool | None 
                    geometry_hz: float | None = DEFAULT_GEOMETRY_HZ,
                    scalar_hz: float | None = None,
                    exaggeration: float = DEFAULT_EXAGGERATION,
+                   web_port: int = DEFAULT_WEB_PORT,
                    scenario_text: str | None = None) -> list:
     """Observers for a run of ``scenario`` writing under ``out_dir``.
 
@@ -88,7 +94,7 @@ def make_observers(out_dir: Path, scenario, *, record: Path | str | bool | None 
     if rerun:
         save = out_dir / f"{scenario.name}.rrd" if rerun == "save" else None
         view = RerunView(rerun, save_path=save, address=rerun_address,
-                         exaggeration=exaggeration, name=scenario.name)
+                         exaggeration=exaggeration, name=scenario.name, web_port=web_port)
         viewer = RerunViewer(view, stride(geometry_hz, dt))
         viewer.path = save
         observers.append(viewer)

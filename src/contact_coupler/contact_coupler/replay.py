@@ -207,7 +207,8 @@ class RerunSink:
         rec = Path(args.recording)
         save = args.out if args.out is not None else rec.with_name(rec.name + ".rrd")
         self.view = RerunView(args.rerun, save_path=save, address=args.rerun_address,
-                              exaggeration=args.exaggeration, name=rec.name)
+                              exaggeration=args.exaggeration, name=rec.name,
+                              web_port=args.rerun_web_port)
         self.has_vehicle = "/vehicle/car_body_z" in topics
         self.ts = get_typestore(Stores.ROS2_JAZZY)
         self.frame, self.values, self.supports = {}, {}, None

@@ -32,6 +32,7 @@ pantograph runs over (``x_range``), not the whole line.
 from __future__ import annotations
 
 import atexit
+import os
 import shutil
 import subprocess
 import sys
@@ -44,6 +45,7 @@ from .recording import ObserverError
 
 MODES = ("spawn", "serve", "connect", "save")
 DEFAULT_ADDRESS = "127.0.0.1:9876"
+DEFAULT_WEB_PORT = 9090  # the web viewer that --rerun serve hosts over HTTP
 DEFAULT_EXAGGERATION = 20.0
 SCALAR_CHUNK = 2000
 TIMELINE = "sim_time"
@@ -105,14 +107,18 @@ class RerunView:
     Fed from a run (``RerunViewer``, the observer) or from a recording (``railcat replay``)."""
 
     def __init__(self, mode: str, *, save_path: Path | None = None, address: str | None = None,
-                 exaggeration: float = DEFAULT_EXAGGERATION, name: str = "railcat") -> None:
+                 exaggeration: float = DEFAULT_EXAGGERATION, name: str = "railcat",
+                 web_port: int = DEFAULT_WEB_PORT) -> None:
         if mode not in MODES:
             raise ViewerError(f"--rerun {mode!r}: expected one of {', '.join(MODES)}")
         if not (exaggeration > 0 and np.isfinite(exaggeration)):
             raise ViewerError(f"--exaggeration {exaggeration!r}: expected a positive number")
         if mode == "save" and save_path is None:
             raise ViewerError("--rerun save needs a file to save to")
+        if not 0 < web_port < 65536:
+            raise ViewerError(f"--rerun-web-port {web_port}: expected a port, 1-65535")
         self.mode, self.save_path, self.address = mode, save_path, address
+        self.web_port = web_port
         self.e = float(exaggeration)
         self.name = name
         self.rec = None
@@ -132,15 +138,23 @@ class RerunView:
             self.save_path.parent.mkdir(parents=True, exist_ok=True)
             rec.save(self.save_path, default_blueprint=bp)
         elif self.mode == "spawn":
-            rec.spawn(default_blueprint=bp)
+            # the SDK looks for the viewer on PATH: let it find the one beside this Python
+            exe = Path(_rerun_exe())
+            if shutil.which("rerun") is None and exe.exists():
+                os.environ["PATH"] = f"{exe.parent}{os.pathsep}{os.environ.get('PATH', '')}"
+            try:
+                rec.spawn(default_blueprint=bp)
+            except RuntimeError as e:
+                raise ViewerError(f"--rerun spawn: {str(e).strip().splitlines()[0]}") from None
         elif self.mode == "connect":
             rec.connect_grpc(grpc_url(self.address), default_blueprint=bp)
-        else:  # serve: a gRPC proxy on this machine only, unless an address says otherwise
+        else:  # serve: a gRPC proxy and the web viewer, on this machine only unless told
             url = grpc_url(self.address)
-            self.server = _start_server(url)
+            self.server = _start_server(url, self.web_port)
             rec.connect_grpc(url, default_blueprint=bp)
-            print(f"rerun: serving on {url} (view it with `rerun --connect {url}`; server "
-                  f"pid {self.server.pid}, stop it with `kill {self.server.pid}`)",
+            print(f"rerun: serving on {url} (view it with `rerun --connect {url}`, or in a "
+                  f"browser at {web_viewer_url(url, self.web_port)}; server pid "
+                  f"{self.server.pid}, stop it with `kill {self.server.pid}`)",
                   file=sys.stderr, flush=True)
         self.rec = rec
         atexit.register(self.close)
@@ -252,24 +266,38 @@ class RerunView:
             rec.flush(timeout_sec=30.0)
             rec.disconnect()
 
-def _start_server(url: str) -> subprocess.Popen:
-    """A detached ``rerun --serve-grpc`` bound to the address of ``url``; it buffers the run
-    for viewers that connect later and outlives this process."""
+def _rerun_exe() -> str:
+    """The ``rerun`` viewer executable: on PATH, else the one installed beside this Python."""
+    return shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
+
+
+def web_viewer_url(url: str, web_port: int) -> str:
+    """The page of the served web viewer that shows the gRPC proxy at ``url``."""
+    from urllib.parse import quote, urlparse
+
+    return f"http://{urlparse(url).hostname or '127.0.0.1'}:{web_port}/?url={quote(url, safe='')}"
+
+
+def _start_server(url: str, web_port: int) -> subprocess.Popen:
+    """A detached ``rerun --serve-web`` bound to the address of ``url``: the gRPC proxy there
+    and the web viewer over HTTP on ``web_port``. It buffers the run for viewers that connect
+    later and outlives this process."""
     from urllib.parse import urlparse
 
     u = urlparse(url)
-    exe = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
+    exe = _rerun_exe()
     host = u.hostname or "127.0.0.1"
+    cmd = [exe, "--serve-web", "--bind", host, "--port", str(u.port), "--web-viewer-port",
+           str(web_port)]
     try:
-        server = subprocess.Popen([exe, "--serve-grpc", "--bind", host, "--port", str(u.port)],
-                                  stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+        server = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                   stderr=subprocess.DEVNULL, start_new_session=True)
     except OSError as e:
-        raise ViewerError(f"--rerun serve: cannot start `rerun --serve-grpc`: {e}") from None
+        raise ViewerError(f"--rerun serve: cannot start `rerun --serve-web`: {e}") from None
     time.sleep(0.5)
     if server.poll() is not None:
-        raise ViewerError(f"--rerun serve: `rerun --serve-grpc --bind {host} --port {u.port}` "
-                          "exited at once (is the port in use?)")
+        raise ViewerError(f"--rerun serve: `{' '.join(cmd[1:])}` exited at once (is port "
+                          f"{u.port} or {web_port} in use?)")
     return server
 
 
