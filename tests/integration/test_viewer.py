@@ -169,6 +169,14 @@ def test_serve_keeps_the_run_for_a_viewer_that_connects_afterwards(tmp_path):
             client.quit()
     finally:
         os.kill(pid, signal.SIGTERM)
+    # the pid printed is the server's own: killing it frees the port
+    deadline = time.monotonic() + 30.0
+    while True:
+        with socket.socket() as s:
+            if s.connect_ex(("127.0.0.1", port)) != 0:
+                break
+        assert time.monotonic() < deadline, f"port {port} still served after `kill {pid}`"
+        time.sleep(0.2)
 
 
 def test_spawn_streams_to_the_viewer_already_listening_on_the_default_port(tmp_path):

@@ -26,7 +26,8 @@ CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 SERVE_TIMEOUT_S = 120.0  # until the run prints where it serves (the graph starts first)
-DRAW_TIMEOUT_S = 120.0  # until the page shows the wires (the software WebGL is slow)
+DRAW_TIMEOUT_S = 180.0  # until the page shows the wires (the software WebGL is slow, and
+# slower still with both cores busy: one capture alone took over 30 s at a load of 10)
 
 
 def test_the_web_viewer_draws_the_wires_of_a_graph_run(tmp_path):
@@ -55,11 +56,11 @@ def test_the_web_viewer_draws_the_wires_of_a_graph_run(tmp_path):
                 # the dark theme, as the native viewer: the pixel count is made for it
                 page = browser.new_page(viewport={"width": 1280, "height": 800},
                                         color_scheme="dark")
-                page.goto(url)
+                page.goto(url, timeout=1e3 * DRAW_TIMEOUT_S)
                 deadline = time.monotonic() + DRAW_TIMEOUT_S
                 while True:
                     png = tmp_path / "page.png"
-                    page.screenshot(path=str(png))
+                    page.screenshot(path=str(png), timeout=1e3 * DRAW_TIMEOUT_S)
                     counts = wire_pixels(png)
                     if min(counts.values()) >= MIN_PIXELS:
                         break

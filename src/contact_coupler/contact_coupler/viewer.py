@@ -271,6 +271,18 @@ def _rerun_exe() -> str:
     return shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
 
 
+def _rerun_binary() -> str:
+    """The viewer's binary itself. The ``rerun`` script that pip installs runs it as a child
+    process, so the pid of that script would not stop the server; rerun-sdk ships the binary
+    in ``rerun_cli``."""
+    try:
+        import rerun_cli
+    except ImportError:
+        return _rerun_exe()
+    binary = Path(rerun_cli.__file__).with_name("rerun")
+    return str(binary) if binary.is_file() else _rerun_exe()
+
+
 def web_viewer_url(url: str, web_port: int) -> str:
     """The page of the served web viewer that shows the gRPC proxy at ``url``."""
     from urllib.parse import quote, urlparse
@@ -285,7 +297,7 @@ def _start_server(url: str, web_port: int) -> subprocess.Popen:
     from urllib.parse import urlparse
 
     u = urlparse(url)
-    exe = _rerun_exe()
+    exe = _rerun_binary()
     host = u.hostname or "127.0.0.1"
     cmd = [exe, "--serve-web", "--bind", host, "--port", str(u.port), "--web-viewer-port",
            str(web_port)]
