@@ -170,15 +170,29 @@ def _inv_sym3(a, b, c, d, e, f):
     return A * idet, B * idet, C * idet, D * idet, E * idet, F_ * idet
 
 
+LIN_COLUMNS = 14  # the columns of ``_update``'s table of last exact evaluations
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _store_tension(lin, k, L0, w):
+    """Columns 12 and 13 of ``lin[k]`` from its forces ``Fp`` (columns 0-2): ``1 / T^2`` and
+    whether the element is taut with little sag (``w L0 <= 1e-3 T``, then 1.0, else 0.0), the
+    two numbers the force rule of ``_update`` needs, kept so that a step need not divide."""
+    T2 = lin[k, 0] ** 2 + lin[k, 1] ** 2 + lin[k, 2] ** 2
+    lin[k, 12] = 1.0 / T2 if T2 > 0.0 else 0.0
+    lin[k, 13] = 1.0 if w * L0 * w * L0 <= 1e-6 * T2 else 0.0
+
+
 @njit(cache=True, inline="always", error_model="numpy")
 def _update(l0, l1, l2, L0, w, EA, F, k, lin, tol, ftol, max_iter):
     """Forces of element k for the offsets (l0, l1, l2), into ``F[k]``. Returns 0 (one step
     from the last evaluation), 1 (evaluated anew: ``lin[k]`` changed) or -1 (no convergence).
 
-    Laid out by element (``F``: (n, 3), ``lin``: (n, 12)): one element's numbers are adjacent
-    in memory. ``lin[k] = (Fp (3), lp (3), Kp (6))`` is the element's last exact evaluation:
-    forces ``Fp``, their offsets ``lp = l(Fp)`` and ``Kp = G(Fp)^-1`` (k00, k01, k02, k11,
-    k12, k22). First the Newton step from that point, ``F = Fp + Kp (l - lp)``, without
+    Laid out by element (``F``: (n, 3), ``lin``: (n, 14)): one element's numbers are adjacent
+    in memory. ``lin[k] = (Fp (3), lp (3), Kp (6), 1 / T^2, taut)`` is the element's last
+    exact evaluation: forces ``Fp``, their offsets ``lp = l(Fp)`` and ``Kp = G(Fp)^-1`` (k00,
+    k01, k02, k11, k12, k22), and what the force rule below needs of ``T = |Fp|``
+    (``_store_tension``). First the Newton step from that point, ``F = Fp + Kp (l - lp)``, without
     evaluating the element again. It is accepted when its error is small enough by either of
     two estimates:
 
@@ -191,7 +205,9 @@ def _update(l0, l1, l2, L0, w, EA, F, k, lin, tol, ftol, max_iter):
       force errors ``|dF_a| |dF_t| / T + EA |dF_t|^2 / (2 T^2) <= ftol``.
 
     In a time step most elements move so little that this holds, and an element then costs a
-    3x3 product instead of the logarithm, square roots and divisions of seed Eq. 1 and 3.
+    3x3 product instead of the logarithm, square roots and divisions of seed Eq. 1 and 3. Both
+    rules are evaluated without a branch or a division (the acceptance is their "or", the same
+    decision as testing one after the other): this test is most of an element's cost.
     Otherwise ``_newton``'s iteration runs from that step (or, if the step would change the
     forces by more than half, from the warm start ``F[k]``), and its last evaluation replaces
     ``lin[k]``."""
@@ -202,20 +218,16 @@ def _update(l0, l1, l2, L0, w, EA, F, k, lin, tol, ftol, max_iter):
     F1, F2, F3 = lin[k, 0] + d0, lin[k, 1] + d1, lin[k, 2] + d2
     rmax = max(abs(r0), abs(r1), abs(r2))
     dd = d0 * d0 + d1 * d1 + d2 * d2
-    if rmax * rmax * dd <= 0.01 * tol * tol * (F1 * F1 + F2 * F2):
+    # the force rule, |dF_a| |dF_t| / T + EA |dF_t|^2 / (2 T^2) <= ftol, without square roots:
+    # s = |dF_t|^2 / T^2, then dF_a^2 s <= (ftol - EA s / 2)^2 (on a taut element only)
+    iT2 = lin[k, 12]
+    da2 = (d0 * lin[k, 0] + d1 * lin[k, 1] + d2 * lin[k, 2]) ** 2 * iT2
+    s = max(dd - da2, 0.0) * iT2
+    room = ftol - 0.5 * EA * s
+    if (rmax * rmax * dd <= 0.01 * tol * tol * (F1 * F1 + F2 * F2)) | (
+            (lin[k, 13] != 0.0) & (room >= 0.0) & (da2 * s <= room * room)):
         F[k, 0], F[k, 1], F[k, 2] = F1, F2, F3
         return 0
-    T2 = lin[k, 0] ** 2 + lin[k, 1] ** 2 + lin[k, 2] ** 2
-    if w * L0 * w * L0 <= 1e-6 * T2:
-        # |dF_a| |dF_t| / T + EA |dF_t|^2 / (2 T^2) <= ftol, without square roots:
-        # s = |dF_t|^2 / T^2, then dF_a^2 s <= (ftol - EA s / 2)^2
-        iT2 = 1.0 / T2
-        da2 = (d0 * lin[k, 0] + d1 * lin[k, 1] + d2 * lin[k, 2]) ** 2 * iT2
-        s = max(dd - da2, 0.0) * iT2
-        room = ftol - 0.5 * EA * s
-        if room >= 0.0 and da2 * s <= room * room:
-            F[k, 0], F[k, 1], F[k, 2] = F1, F2, F3
-            return 0
     # that step is still the better start for Newton (its error is of second order), unless
     # it is a large one
     if dd > 0.25 * (lin[k, 0] ** 2 + lin[k, 1] ** 2 + lin[k, 2] ** 2):
@@ -227,6 +239,7 @@ def _update(l0, l1, l2, L0, w, EA, F, k, lin, tol, ftol, max_iter):
             F1, F2, F3, e[0], e[1], e[2])
         for j in range(6):
             lin[k, 6 + j] = K[j]
+        _store_tension(lin, k, L0, w)
         r0, r1, r2 = l0 - e[0], l1 - e[1], l2 - e[2]
         rmax = max(abs(r0), abs(r1), abs(r2))
         if rmax <= tol:
@@ -247,12 +260,21 @@ def _update(l0, l1, l2, L0, w, EA, F, k, lin, tol, ftol, max_iter):
 
 
 def linearisation(F, L0, w, EA):
-    """The ``lin`` table of ``_update`` (n, 12) for the element forces ``F`` (n, 3)."""
+    """The ``lin`` table of ``_update`` (n, 14) for the element forces ``F`` (n, 3)."""
     FT = np.ascontiguousarray(np.asarray(F, dtype=float).T)
     l, G = _kernel(FT, L0, w, EA)
     K = np.linalg.inv(_full(G))
-    return np.ascontiguousarray(np.vstack((FT, l, K[:, 0, 0], K[:, 0, 1], K[:, 0, 2],
-                                           K[:, 1, 1], K[:, 1, 2], K[:, 2, 2])).T)
+    lin = np.zeros((FT.shape[1], LIN_COLUMNS))
+    lin[:, :12] = np.vstack((FT, l, K[:, 0, 0], K[:, 0, 1], K[:, 0, 2], K[:, 1, 1], K[:, 1, 2],
+                             K[:, 2, 2])).T
+    _store_tensions(lin, np.asarray(L0, float), np.asarray(w, float))
+    return lin
+
+
+@njit(cache=True, error_model="numpy")
+def _store_tensions(lin, L0, w):
+    for k in range(lin.shape[0]):
+        _store_tension(lin, k, L0[k], w[k])
 
 
 @njit(cache=True, error_model="numpy")

@@ -97,7 +97,7 @@ def residual(x, state, out, cab, drop, lin, coef, contact, free, F, flin, R, N, 
     ``out`` must hold the last evaluation's values outside it (elements across the range's
     edge read ``v`` and ``w`` there). ``F`` (n_el, 3) is the cable
     forces' warm start, updated in place; ``flin = (Flin, mark, log, n_log)``: their last exact
-    evaluations (n_el, 12) (``cable._update``) and the log of the rows changed (``mark`` (n_el,)
+    evaluations (n_el, 14) (``cable._update``) and the log of the rows changed (``mark`` (n_el,)
     is 1 for a logged row, ``n_log`` (1,) the log's length); ``free``: the free DOFs.
 
     ``state = (x_static, u_n, v_n, a_n, r_n, M, f_const)``; ``cab = (IJ, L0, w, EA, KF0)``
