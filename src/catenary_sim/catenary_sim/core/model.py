@@ -635,17 +635,25 @@ class Catenary:
         return self._window[1]
 
     def _unit_responses(self, a: int, b: int):
-        """J0^-1 e_z at the two contact nodes (reduced DOFs), cached for the current element."""
-        if self._compliance_cache.get("key") != (a, b):
-            cols = []
+        """J0^-1 e_z at the two contact nodes (reduced DOFs), kept for the nodes of the current
+        element: when the pantograph moves on to the next element, the node they share keeps
+        its column (one banded solve instead of two)."""
+        cache = self._compliance_cache
+        if cache.get("key") != (a, b):
+            cols = cache.get("cols_by_node", {})
+            fresh = {}
             for node in (a, b):
+                if node in cols:
+                    fresh[node] = cols[node]
+                    continue
                 e = np.zeros(self.free.size)
                 pos = self._dof_pos[3 * node + 2]
                 if pos >= 0:
                     e[pos] = 1.0
-                cols.append(self._lu.solve(e) if pos >= 0 else e)
-            self._compliance_cache = {"key": (a, b), "cols": cols}
-        return self._compliance_cache["cols"]
+                fresh[node] = self._lu.solve(e) if pos >= 0 else e
+            self._compliance_cache = cache = {"key": (a, b), "cols": [fresh[a], fresh[b]],
+                                              "cols_by_node": fresh}
+        return cache["cols"]
 
     def compliance(self, x_contact: float) -> float:
         """d(contact-wire height)/d(contact force) at ``x_contact`` for one step [m/N]."""
