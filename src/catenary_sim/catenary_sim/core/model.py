@@ -707,7 +707,8 @@ class Catenary:
             F = self._F_el.copy()
             sync_rows(self._flin[0], self._F_lin, *self._flin[1:])  # undo an uncommitted trial
         n = self.ndof
-        a, v, r = np.zeros(n), np.zeros(n), np.empty(n)
+        # every entry is written by newton's first evaluation, which is of the whole line
+        a, v, r = np.empty(n), np.empty(n), np.empty(n)
         R, slack, y, wl = self._scratch
         N = np.empty(self.mesh.drop_top.size)
         state = (self._x_static, u_n, v_n, a_n, self._r_old, self._M, self._f_const)
