@@ -4,11 +4,11 @@ A headless viewer (``rerun --headless``, software Vulkan) keeps its gRPC server:
 run streams to it (``railcat run --rerun connect``), the test waits until the viewer holds the
 whole run (its ``sim_time`` timeline reaches the run's last step), pins the time cursor there
 and only then asks for one capture of each view. Nothing is retried: the capture is taken of
-data known to be loaded. ``--rerun serve`` (a viewer that connects after the run still gets
-all of it) and ``--rerun spawn`` (to the viewer already on the default port) are checked the
-same way; ``--rerun save`` in ``test_recording_values.py``. The test counts the pixels drawn in the contact wire's and the
+data known to be loaded. The test counts the pixels drawn in the contact wire's and the
 messenger's colours, which the dark background and the grey supports never have, in the 3D
-view and in the elevation view.
+view and in the elevation views. ``--rerun serve`` (a viewer that connects after the run still
+gets all of it) and ``--rerun spawn`` (to the viewer already listening on its port) are
+checked the same way, on free ports; ``--rerun save`` in ``test_recording_values.py``.
 """
 
 import csv
@@ -179,15 +179,16 @@ def test_serve_keeps_the_run_for_a_viewer_that_connects_afterwards(tmp_path):
         time.sleep(0.2)
 
 
-def test_spawn_streams_to_the_viewer_already_listening_on_the_default_port(tmp_path):
+def test_spawn_streams_to_the_viewer_already_listening_on_its_port(tmp_path):
+    # a viewer already listening on the port asked for is reused, not started again (a free
+    # port: a developer's own viewer on the default one stays out of the test)
     from rerun.experimental import ViewerClient
 
-    from contact_coupler.viewer import DEFAULT_ADDRESS
-
-    port = int(DEFAULT_ADDRESS.rpartition(":")[2])
+    port = free_port()
     client = ViewerClient.spawn(headless=True, port=port, executable_path=venv_tool("rerun"))
     try:
-        r = railcat("run", SHORT_LINE, "--out", tmp_path, "--rerun", "spawn", "--quiet")
+        r = railcat("run", SHORT_LINE, "--out", tmp_path, "--rerun", "spawn",
+                    "--rerun-address", f"127.0.0.1:{port}", "--quiet")
         assert r.returncode == 0, r.stderr
         wait_for_the_whole_run(client, tmp_path)
     finally:

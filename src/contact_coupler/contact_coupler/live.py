@@ -47,7 +47,8 @@ def add_viewer_arguments(g) -> None:
                         "save an .rrd beside the other outputs")
     g.add_argument("--rerun-address", metavar="ADDR", default=None,
                    help="HOST:PORT (or a rerun+http://HOST:PORT/proxy URL) to serve on or "
-                        f"connect to (default {DEFAULT_ADDRESS})")
+                        f"connect to, or the port a spawned viewer listens on (default "
+                        f"{DEFAULT_ADDRESS})")
     g.add_argument("--rerun-web-port", metavar="PORT", type=int, default=DEFAULT_WEB_PORT,
                    help="with --rerun serve: the port of the web viewer it hosts over HTTP "
                         f"(default {DEFAULT_WEB_PORT})")

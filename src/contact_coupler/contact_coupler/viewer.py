@@ -142,8 +142,12 @@ class RerunView:
             exe = Path(_rerun_exe())
             if shutil.which("rerun") is None and exe.exists():
                 os.environ["PATH"] = f"{exe.parent}{os.pathsep}{os.environ.get('PATH', '')}"
+            from urllib.parse import urlparse
+
+            # the viewer listens on the port of --rerun-address; one already there is reused
+            port = urlparse(grpc_url(self.address)).port
             try:
-                rec.spawn(default_blueprint=bp)
+                rec.spawn(port=port, default_blueprint=bp)
             except RuntimeError as e:
                 raise ViewerError(f"--rerun spawn: {str(e).strip().splitlines()[0]}") from None
         elif self.mode == "connect":
