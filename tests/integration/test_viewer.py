@@ -25,9 +25,9 @@ import pytest
 from PIL import Image
 
 sys.path.insert(0, str(Path(__file__).parent))  # importlib mode: the shared run's module
-from test_recording import SHORT_LINE, railcat, venv_tool  # noqa: E402
+from test_recording import SHORT_LINE, railcat  # noqa: E402
 
-from contact_coupler.viewer import COLORS, ELEVATION_VIEWS, TIMELINE
+from contact_coupler.viewer import COLORS, ELEVATION_VIEWS, TIMELINE, rerun_binary
 
 # wire pixels a view must show (a wire across a view of ~1900 x 400 pixels is ~3000; the
 # elevation view's strips are thinner but span its width)
@@ -63,7 +63,7 @@ def viewer():
     from rerun.experimental import ViewerClient
 
     port = free_port()
-    client = ViewerClient.spawn(headless=True, port=port, executable_path=venv_tool("rerun"))
+    client = ViewerClient.spawn(headless=True, port=port, executable_path=rerun_binary())
     try:
         yield client, port
     finally:
@@ -161,7 +161,7 @@ def test_serve_keeps_the_run_for_a_viewer_that_connects_afterwards(tmp_path):
     pid = int(re.search(r"server pid (\d+)", r.stderr).group(1))
     try:
         client = ViewerClient.spawn(headless=True, port=free_port(),
-                                    executable_path=venv_tool("rerun"))
+                                    executable_path=rerun_binary())
         try:
             client.open(f"rerun+http://127.0.0.1:{port}/proxy")
             wait_for_the_whole_run(client, tmp_path)
@@ -185,7 +185,7 @@ def test_spawn_streams_to_the_viewer_already_listening_on_its_port(tmp_path):
     from rerun.experimental import ViewerClient
 
     port = free_port()
-    client = ViewerClient.spawn(headless=True, port=port, executable_path=venv_tool("rerun"))
+    client = ViewerClient.spawn(headless=True, port=port, executable_path=rerun_binary())
     try:
         r = railcat("run", SHORT_LINE, "--out", tmp_path, "--rerun", "spawn",
                     "--rerun-address", f"127.0.0.1:{port}", "--quiet")

@@ -275,10 +275,11 @@ def _rerun_exe() -> str:
     return shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
 
 
-def _rerun_binary() -> str:
+def rerun_binary() -> str:
     """The viewer's binary itself. The ``rerun`` script that pip installs runs it as a child
-    process, so the pid of that script would not stop the server; rerun-sdk ships the binary
-    in ``rerun_cli``."""
+    process, so that stopping the script (by the pid ``--rerun serve`` prints, or a test's
+    headless viewer) would leave the viewer running; rerun-sdk ships the binary in
+    ``rerun_cli``."""
     try:
         import rerun_cli
     except ImportError:
@@ -301,7 +302,7 @@ def _start_server(url: str, web_port: int) -> subprocess.Popen:
     from urllib.parse import urlparse
 
     u = urlparse(url)
-    exe = _rerun_binary()
+    exe = rerun_binary()
     host = u.hostname or "127.0.0.1"
     cmd = [exe, "--serve-web", "--bind", host, "--port", str(u.port), "--web-viewer-port",
            str(web_port)]

@@ -20,7 +20,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from ..viewer import ELEVATION_VIEWS, TIMELINE
+from ..viewer import ELEVATION_VIEWS, TIMELINE, rerun_binary
 
 SCENARIO = "seed-300"
 STRETCH = ("simulation.start_position=0", "simulation.end_position=144",
@@ -56,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     port = _free_port()
-    client = ViewerClient.spawn(headless=True, port=port, executable_path=_tool("rerun"))
+    client = ViewerClient.spawn(headless=True, port=port, executable_path=rerun_binary())
     try:
         with tempfile.TemporaryDirectory() as tmp:
             sets = [a for kv in STRETCH for a in ("--set", kv)]
