@@ -54,7 +54,10 @@ def seed_pair(tmp_path_factory):
 
 def test_graph_gives_the_in_process_time_series(seed_pair):
     """Every column of timeseries.csv (10 significant digits, so agreement to better than
-    1e-9 relative) and every statistic are the same."""
+    1e-9 relative), every statistic and the iteration counts are the same. The counts catch
+    what ten digits may not: a catenary trial repeated or made from another state (a Newton
+    solve started elsewhere converges to the same ten digits in another number of
+    iterations)."""
     inproc, graph, _ = seed_pair
     head_a, rows_a = _columns(inproc / "timeseries.csv")
     head_b, rows_b = _columns(graph / "timeseries.csv")
@@ -67,20 +70,64 @@ def test_graph_gives_the_in_process_time_series(seed_pair):
         if key not in ("run",):
             assert a[key] == b[key], key
     assert a["std_N"] is not None
+    for key in ("steps", "iterations_mean", "newton_iterations_mean", "newton_local_mean"):
+        assert a["run"][key] == b["run"][key], key
 
 
 def test_every_request_was_answered_in_order(seed_pair):
     """The partners count the requests they saw (refusing any gap or reordering, see
-    test_partner_refuses_a_gap); at the stop they must have seen exactly what was sent."""
+    test_partner_refuses_a_gap); at the stop they must have seen exactly what was sent. On
+    the converged path one exchange per step: the catenary's commit carries the next step's
+    impedance trial, the vehicle's commit the next step's head response."""
     _, graph, _ = seed_pair
     info = json.loads((graph / "graph.json").read_text())
-    steps = json.loads((graph / "stats.json").read_text())["run"]["steps"]
+    run = json.loads((graph / "stats.json").read_text())["run"]
+    steps = run["steps"]
+    iterations = round(run["iterations_mean"] * steps)  # coupling iterations of all steps
+    newton_trials = iterations - steps  # the trials of the fallback, one per extra iteration
     assert info["steps"] == steps
     assert info["requests_seen_by_partner"] == info["requests_sent"]
-    # one head response + per step one commit; the catenary one trial + one commit per step
+    # vehicle: the head response of step 1, a commit per step, the stop
     assert info["requests_sent"]["vehicle_track"] == steps + 2
-    assert info["requests_sent"]["catenary"] >= 2 * steps + 1
-    assert 2.0 <= info["exchanges_per_step"] < 2.1
+    # catenary: the impedance trial of step 1, a commit per step, the fallback's trials, stop
+    assert info["requests_sent"]["catenary"] == 1 + steps + newton_trials + 1
+    # every later step took its impedance trial from the previous commit
+    assert info["catenary_trials_ahead"] == dict(used=steps - 1, not_made=0, asked=1)
+    # step 1's head response and impedance trial, a commit per step, the fallback, two stops
+    assert info["exchanges"] == 2 + steps + newton_trials + 2
+    assert info["exchanges_per_step"] < 1.01
+
+
+@pytest.mark.parametrize("tolerance", ["3.0e-16", "1.0e-16"])
+def test_the_newton_fallback_gives_the_in_process_numbers(tmp_path, tolerance):
+    """A coupling tolerance near round-off makes the impedance trial fail its check at some
+    steps, so the Newton fallback runs after the trial the catenary made ahead (3e-16: some
+    steps, all converge; 1e-16: the coupling diverges after ~110 steps, and the graph must stop
+    where the in-process run stops, with its words)."""
+    args = [SHORT_LINE, "--set", f"simulation.coupling.tolerance={tolerance}"]
+    inproc = _railcat([*args, "--out", str(tmp_path / "inproc")])
+    graph = _railcat([*args, "--graph", "--out", str(tmp_path / "graph")])
+    assert inproc.returncode == graph.returncode, graph.stderr
+    assert _columns(tmp_path / "inproc" / "timeseries.csv") == _columns(
+        tmp_path / "graph" / "timeseries.csv")
+    a = json.loads((tmp_path / "inproc" / "stats.json").read_text())
+    b = json.loads((tmp_path / "graph" / "stats.json").read_text())
+    assert a["failure"] == b["failure"]
+    for key in ("steps", "iterations_mean", "newton_iterations_mean", "newton_local_mean"):
+        assert a["run"][key] == b["run"][key], key
+    steps = b["run"]["steps"]
+    newton_trials = round(b["run"]["iterations_mean"] * steps) - steps
+    assert newton_trials > 20  # the fallback did run
+    info = json.loads((tmp_path / "graph" / "graph.json").read_text())
+    assert info["requests_seen_by_partner"] == info["requests_sent"]
+    # the catenary's requests besides step 1's impedance trial, the stop and the commits
+    trials = info["requests_sent"]["catenary"] - 2 - steps
+    if a["failure"] is None:
+        assert trials == newton_trials
+    else:  # the diverging step: its fallback's trials (all but its first iteration, the
+        # impedance trial made ahead) were sent but it was never committed
+        assert "did not converge in 30 iterations" in a["failure"]
+        assert trials == newton_trials + 30 - 1
 
 
 def test_partner_refuses_a_gap(tmp_path):

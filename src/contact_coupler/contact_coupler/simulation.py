@@ -119,6 +119,15 @@ def evaluation_window(s: Scenario) -> tuple[float, float]:
     return (s.evaluation.first_span - 1) * L, s.evaluation.last_span * L
 
 
+def step_positions(s: Scenario) -> np.ndarray:
+    """The pantograph's position [m] at steps 0..n; step k is at t = k dt. (The graph's coupler
+    takes the next step's position from here to send the catenary its trial ahead.)"""
+    sim = s.simulation
+    dt = sim.time_step
+    n = int(np.floor((sim.end_position - sim.start_position) / (s.speed * dt) + 1e-9))
+    return sim.start_position + s.speed * dt * np.arange(n + 1)
+
+
 def build(s: Scenario) -> InProcessTransport:
     """The subsystems at t = 0 behind their in-process transport."""
     return InProcessTransport(s)
@@ -138,14 +147,14 @@ def run(s: Scenario, progress=None, observers=(), link=None) -> RunResult:
                         "contact wire's wave speed is close; expect strong amplification")
     sim = s.simulation
     dt = sim.time_step
-    n = int(np.floor((sim.end_position - sim.start_position) / (s.speed * dt) + 1e-9))
+    x = step_positions(s)
+    n = x.size - 1
     wall0 = time.perf_counter()
     link = build(s) if link is None else link
     init = link.start()
     settings = CouplingSettings(s.contact.stiffness, sim.coupling_tolerance,
                                 sim.coupling_max_iterations)
     t = np.zeros(n + 1)
-    x = sim.start_position + s.speed * dt * np.arange(n + 1)
     fc = np.zeros(n + 1)
     zh = np.zeros(n + 1)
     zw = np.zeros(n + 1)

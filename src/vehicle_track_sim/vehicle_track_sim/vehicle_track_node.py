@@ -6,7 +6,8 @@ coupling.
 Answers the coupler's requests (``contact_coupler.graph.protocol``) with calls of
 ``contact_coupler.ends.VehicleEnd``: the head response of a step, and the commit under the
 converged contact force, whose reply carries the head response of the next step (one exchange
-per step) and the vehicle's state.
+per step) and the vehicle's state. The catenary node listens to these replies too: it takes the
+head response from there for its impedance trial of the next step.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ class VehicleHandler:
         return dict(static_force=self.end.static_force, head_z0=self.end.head_z0,
                     vehicle=None if state is None else flatten(state))
 
-    def answer(self, kind, p):
+    def answer(self, kind, p, peers):
         if kind == HEAD:
             return self.end.head_response(float(p[0]))
         if kind == COMMIT:

@@ -4,7 +4,10 @@
 
 ``RosTransport`` is the loop's link to the ``catenary`` and ``vehicle_track`` nodes: each call
 of the coupling step becomes a request and waits for the reply with the same sequence number,
-step and kind (``protocol``). Before step 0 it waits for both partners' ready messages (which
+step and kind (``protocol``), except where a reply has answered it ahead: the head response of
+step n + 1 comes with the vehicle's commit of step n, and the catenary's impedance trial of
+step n + 1 with its commit of step n (``COMMIT_NEXT``), used only when the coupling step asks
+for exactly that trial, so that the converged path costs one exchange per step. Before step 0 it waits for both partners' ready messages (which
 carry their state at t = 0 and must carry this run's token) and for their request
 subscriptions to match, so no message is published before discovery. A partner that does not
 answer within ``timeout_s`` is reported by name and the run stops with its outputs written.
@@ -31,8 +34,10 @@ from std_msgs.msg import Float64MultiArray, String  # noqa: E402
 
 from vehicle_track_sim.vehicle_track_node import unflatten  # noqa: E402
 
-from .protocol import (COMMIT, ERROR, HEAD, IMPEDANCE, KIND_NAMES, READY_QOS, ROLES,  # noqa
-                       STEP_QOS, STOP, TRIAL, layout_from_json, message, topic, unpack)
+from .protocol import (COMMIT, COMMIT_NEXT, ERROR, HEAD, IMPEDANCE, KIND_NAMES,  # noqa: E402
+                       NEXT_TRIAL_FIELDS, READY_QOS, ROLES, STEP_QOS, STOP, TRIAL,
+                       TRIAL_FAILED, TRIAL_MADE, head_response_of, layout_from_json, message,
+                       topic, unpack)
 
 STOP_WAIT_S = 2.0  # how long to wait for the partners' goodbye at the end
 
@@ -42,16 +47,18 @@ class RosTransport:
 
     def __init__(self, node, executor, s, timeout_s: float, startup_timeout_s: float,
                  run_token: str = ""):
-        from ..simulation import PartnerLost
+        from ..simulation import PartnerLost, step_positions
         self.PartnerLost = PartnerLost
         self.node, self.executor, self.s = node, executor, s
         self.dt = s.simulation.time_step
+        self.x = step_positions(s)  # where the catenary's trial ahead is made
         self.timeout = timeout_s
         self.token = run_token
         self.req = {r: node.create_publisher(Float64MultiArray, topic(r, "request"), STEP_QOS)
                     for r in ROLES}
         self.seq = dict.fromkeys(ROLES, 0)
         self.replies = dict.fromkeys(ROLES)
+        self.label = dict.fromkeys(ROLES)
         self.ready = dict.fromkeys(ROLES)
         self.inbox = nc.Inbox(node, [
             node.create_subscription(Float64MultiArray, topic(r, "reply"),
@@ -65,6 +72,8 @@ class RosTransport:
         self.exchanges = 0  # round trips (parallel requests count once)
         self.exchange_s = 0.0  # wall time spent in them
         self._next_head = None
+        self._next_trial = None  # (status, inputs, outputs, error) of the trial ahead
+        self.trials_ahead = dict.fromkeys(("used", "not_made", "asked"), 0)
         self._newton = (0, 0, 0)  # the catenary's trials, Newton iterations, local ones
         self.lost = set()  # partners that went silent
         self._wait_ready(startup_timeout_s)
@@ -99,7 +108,10 @@ class RosTransport:
         self.replies[role] = None
         self.req[role].publish(message(self.seq[role], step, kind, payload))
 
-    def _receive(self, roles, step, kind, limit=None, skip_older=False) -> dict:
+    def _receive(self, roles, step, kind, limit=None, skip_older=False, count=True) -> dict:
+        """The payloads of the replies of ``roles`` to their pending requests; the error text
+        a reply may carry beside its payload goes to ``self.label``. ``count``: this ends an
+        exchange (a reply awaited as part of a larger one does not)."""
         limit = self.timeout if limit is None else limit
         t0 = time.monotonic()
         out = {}
@@ -122,7 +134,7 @@ class RosTransport:
                     raise self.PartnerLost(
                         f"the {r} node answered {KIND_NAMES.get(rkind, rkind)} of step "
                         f"{rstep} to {KIND_NAMES[kind]} of step {step}")
-                out[r] = payload
+                out[r], self.label[r] = payload, error
             if len(out) == len(roles):
                 break
             waited = time.monotonic() - t0
@@ -134,7 +146,8 @@ class RosTransport:
                     f"{KIND_NAMES[kind]} of step {step} (t = {step * self.dt:.4f} s) within "
                     f"{limit:g} s")
             self.inbox.wait(min(0.05, max(limit - waited, 0.0)))
-        self.exchanges += 1
+        if count:
+            self.exchanges += 1
         self.exchange_s += time.monotonic() - t0
         return out
 
@@ -178,36 +191,68 @@ class RosTransport:
         return self.head_offset + float(z0), float(c)
 
     def catenary_trial(self, t_next, contact_force, x_contact):
-        z, c = self._exchange("catenary", self._step(t_next), TRIAL,
-                              (t_next, contact_force, x_contact))
+        z, c, *counts = self._exchange("catenary", self._step(t_next), TRIAL,
+                                       (t_next, contact_force, x_contact))
+        self._newton = tuple(int(n) for n in counts)
         return float(z), float(c)
 
     def catenary_trial_impedance(self, t_next, x_contact, z_head0, c_head, stiffness):
-        z, c, fc = self._exchange("catenary", self._step(t_next), IMPEDANCE,
-                                  (t_next, x_contact, z_head0, c_head, stiffness))
+        inputs = (t_next, x_contact, z_head0, c_head, stiffness)
+        ahead, self._next_trial = self._next_trial, None
+        if ahead is not None:
+            status, made_with, out, error = ahead
+            if status == TRIAL_FAILED:
+                self._raise_partner_error("catenary", error)
+            if status == TRIAL_MADE:
+                if made_with != inputs:  # the catenary's state now differs from in-process
+                    raise self.PartnerLost(
+                        f"the catenary node made the trial of step {self._step(t_next)} with "
+                        f"{made_with}, the coupling asks for {inputs}: a message was lost "
+                        "or reordered")
+                self.trials_ahead["used"] += 1
+                return out
+            self.trials_ahead["not_made"] += 1
+        self.trials_ahead["asked"] += 1
+        z, c, fc, *counts = self._exchange("catenary", self._step(t_next), IMPEDANCE, inputs)
+        self._newton = tuple(int(n) for n in counts)
         return float(z), float(c), float(fc)
 
     def commit(self, t_next: float, contact_force: float, geometry: bool):
         k = self._step(t_next)
         self.commits += 1
         t_after = (k + 1) * self.dt  # exactly as the loop computes the next step's time
-        self._send("catenary", k, COMMIT, (1.0 if geometry else 0.0,))
         self._send("vehicle_track", k, COMMIT, (t_next, contact_force, t_after))
-        out = self._receive(ROLES, k, COMMIT)
-        cat = out["catenary"]
         n = self.n_supports
+        if k + 1 < self.x.size:  # the catenary makes the next step's trial right away
+            self._send("catenary", k, COMMIT_NEXT,
+                       (1.0 if geometry else 0.0, t_after, self.x[k + 1], self.head_offset,
+                        self.s.contact.stiffness, self.seq["vehicle_track"]))
+            # the vehicle first: the catenary's reply waits for it, so a silent vehicle is
+            # named alone
+            veh = self._receive(("vehicle_track",), k, COMMIT, count=False)["vehicle_track"]
+            cat = self._receive(("catenary",), k, COMMIT_NEXT)["catenary"]
+            error = self.label["catenary"]
+            trial = cat[n + 3:n + 3 + len(NEXT_TRIAL_FIELDS)]
+            self._next_trial = (int(trial[0]), tuple(float(v) for v in trial[1:6]),
+                                tuple(float(v) for v in trial[6:9]), error)
+            nodes_at = n + 3 + len(NEXT_TRIAL_FIELDS)
+        else:
+            self._send("catenary", k, COMMIT, (1.0 if geometry else 0.0,))
+            out = self._receive(ROLES, k, COMMIT)
+            cat, veh = out["catenary"], out["vehicle_track"]
+            nodes_at = n + 3
         uplift = cat[:n].copy()
         self._newton = (int(cat[n]), int(cat[n + 1]), int(cat[n + 2]))
-        nodes = cat[n + 3:].reshape(-1, 3).copy() if geometry else None
-        veh = out["vehicle_track"]
-        self._next_head = (t_after, veh[0], veh[1])
+        nodes = cat[nodes_at:].reshape(-1, 3).copy() if geometry else None
+        self._next_head = (t_after, *head_response_of(veh))
         if self.clock.get_subscription_count():  # a publish costs ~0.2 ms: only if heard
             self.clock.publish(_clock(t_next))
         return uplift, (unflatten(veh[2:]) if veh.size > 2 else None), nodes
 
     def newton_counts(self) -> tuple[int, int, int]:
-        """(catenary trials, their Newton iterations, those on the window) up to the last
-        commit."""
+        """(catenary trials, their Newton iterations, those on the window) as of the last
+        reply: a trial made ahead is counted from the commit after it, as the in-process run
+        counts it only once the coupling step has asked for it."""
         return self._newton
 
     def stop(self) -> dict:
@@ -313,6 +358,7 @@ def _observers(run_args: list[str], out: Path, s) -> list:
 def _write_graph_info(out: Path, link: RosTransport, saw: dict) -> None:
     """graph.json beside stats.json: the exchanges, their cost and the partners' counts."""
     doc = dict(steps=link.commits, exchanges=link.exchanges,
+               catenary_trials_ahead=link.trials_ahead,
                exchanges_per_step=link.exchanges / max(link.commits, 1),
                exchange_wall_s=link.exchange_s,
                ms_per_exchange=1e3 * link.exchange_s / max(link.exchanges, 1),

@@ -3,22 +3,29 @@ each request of the coupler with one call of the end, stop when told or when the
 has gone silent.
 
 A role supplies ``build(scenario) -> handler`` where the handler has ``ready() -> dict``
-(JSON-able state at t = 0) and ``answer(kind, payload) -> payload`` (raising ``KeyError`` for
-a kind it does not serve). Protocol and topics: ``protocol``.
+(JSON-able state at t = 0) and ``answer(kind, payload, peers) -> payload`` (raising ``KeyError``
+for a kind it does not serve); ``peers.reply_of(role, seq, kind)`` gives it the payload of
+another partner's reply to the coupler for the same step (the roles of ``protocol.PEERS``),
+or None when that
+reply is an error, does not come within the timeout, or the coupler sends its next request
+first (it has given up on this one). Requests are queued by their callback and answered in
+order by the loop, so that a request arriving while the handler waits for a peer is kept for
+later, not answered inside the wait. Protocol and topics: ``protocol``.
 """
 
 from __future__ import annotations
 
 import json
 import time
+from collections import deque
 
 from . import node_common as nc  # first: it sets the BLAS threads before numpy loads
 
 from rclpy.duration import Duration  # noqa: E402
 from std_msgs.msg import Float64MultiArray, String  # noqa: E402
 
-from .protocol import (ERROR, KIND_NAMES, READY_QOS, STEP_QOS, STOP, SequenceCheck,
-                       SequenceError, message, topic, unpack)
+from .protocol import (ERROR, AnswerWithError, KIND_NAMES, PEERS, READY_QOS, STEP_QOS, STOP, SequenceCheck,
+                       SequenceError, listeners, message, topic, unpack)
 
 POLL_S = 0.05  # how often an idle partner looks at its watchdog
 ACK_WAIT_S = 2.0  # how long the last reply may take to be acknowledged before the node exits
@@ -55,27 +62,42 @@ class _Partner:
         self.timeout, self.startup_timeout = p["timeout_s"], p["startup_timeout_s"]
         self.reply = node.create_publisher(Float64MultiArray, topic(role, "reply"), STEP_QOS)
         self.ready = node.create_publisher(String, topic(role, "ready"), READY_QOS)
-        self.inbox = nc.Inbox(node, [node.create_subscription(
-            Float64MultiArray, topic(role, "request"), self._on_request, STEP_QOS)])
+        requests = node.create_subscription(Float64MultiArray, topic(role, "request"),
+                                            self._on_request, STEP_QOS)
+        self.inbox = nc.Inbox(node, [requests])
+        self.pending = deque()  # requests not yet answered
+        self.peer_replies = {r: deque() for r in PEERS[role]}
+        # while waiting for a peer, a request from the coupler must end the wait too
+        self.peer_inbox = nc.Inbox(node, [requests, *(
+            node.create_subscription(Float64MultiArray, topic(r, "reply"),
+                                     lambda m, r=r: self.peer_replies[r].append(m), STEP_QOS)
+            for r in PEERS[role])])
         self.seq = SequenceCheck(f"{role}: request from the coupler")
         self.token = p["run_token"]
         self.last_request = None
+        self.step = None  # of the request being answered
         self.failure = None
         self.stopped = False
 
     def loop(self) -> int:
         t0 = time.monotonic()
-        # the ready message is latched; the replies need the coupler's subscription first
-        while self.reply.get_subscription_count() == 0:
+        # the ready message is latched; the replies need their subscribers (the coupler and
+        # the partners listening to this one) matched first, or the first ones would be lost
+        need = listeners(self.role)
+        while self.reply.get_subscription_count() < need:
             if time.monotonic() - t0 > self.startup_timeout:
-                nc.error(self.role, f"no coupler subscribed to {topic(self.role, 'reply')} "
-                                    f"within {self.startup_timeout:g} s")
+                nc.error(self.role, f"{topic(self.role, 'reply')} has "
+                                    f"{self.reply.get_subscription_count()} of its {need} "
+                                    f"subscribers after {self.startup_timeout:g} s")
                 return nc.EXIT_FAILED
             time.sleep(POLL_S)  # discovery runs in the middleware's threads
         doc = dict(self.handler.ready(), role=self.role, run_token=self.token)
         self.ready.publish(String(data=json.dumps(doc)))
         while not self.stopped:
-            self.inbox.wait(POLL_S)
+            if not self.pending:
+                self.inbox.wait(POLL_S)
+            while self.pending and not self.stopped and self.failure is None:
+                self._answer(self.pending.popleft())
             if self.failure is not None:
                 nc.error(self.role, self.failure)
                 return nc.EXIT_FAILED
@@ -92,6 +114,36 @@ class _Partner:
 
     def _on_request(self, msg) -> None:
         self.last_request = time.monotonic()
+        self.pending.append(msg)
+
+    def reply_of(self, role, seq, kind):
+        """The payload of ``role``'s reply ``seq`` to the coupler (see the module docstring)."""
+        got = self.peer_replies[role]
+        t0 = time.monotonic()
+        while True:
+            while got:
+                rseq, rstep, rkind, payload, _ = unpack(got[0])
+                if rseq < seq:  # a reply meant for the coupler alone (a head response, ...)
+                    got.popleft()
+                    continue
+                if rseq > seq:
+                    raise SequenceError(f"{self.role}: the {role} node's reply {seq} never "
+                                        f"arrived (reply {rseq} did)")
+                got.popleft()
+                if rkind == ERROR:
+                    return None
+                if (rstep, rkind) != (self.step, kind):
+                    raise SequenceError(
+                        f"{self.role}: the {role} node's reply {seq} answers "
+                        f"{KIND_NAMES.get(rkind, rkind)} of step {rstep}, not "
+                        f"{KIND_NAMES.get(kind, kind)} of step {self.step}")
+                return payload
+            waited = time.monotonic() - t0
+            if self.pending or waited > self.timeout:
+                return None
+            self.peer_inbox.wait(min(POLL_S, self.timeout - waited))
+
+    def _answer(self, msg) -> None:
         seq, step, kind, payload, _ = unpack(msg)
         try:
             self.seq.check(seq)
@@ -104,8 +156,16 @@ class _Partner:
             self.reply.publish(message(seq, step, STOP, (self.seq.last,)))
             self.stopped = True
             return
+        self.step = step
         try:
-            out = self.handler.answer(kind, payload)
+            out = self.handler.answer(kind, payload, self)
+        except AnswerWithError as e:
+            self.reply.publish(message(seq, step, kind, e.payload, error=str(e)))
+            return
+        except SequenceError as e:
+            self.failure = str(e)
+            self.reply.publish(message(seq, step, ERROR, error=f"SequenceError: {e}"))
+            return
         except KeyError:
             self.reply.publish(message(seq, step, ERROR, error=(
                 f"ValueError: the {self.role} node does not serve a "

@@ -17,10 +17,27 @@ that does not answer its request, so a lost or reordered message stops the run w
 saying which. An error in a partner (a diverging catenary, say) comes back as kind ``ERROR``
 with the exception's class and text in ``layout.dim[0].label``.
 
-Per step (no Newton fallback) there are two exchanges: the catenary's impedance trial, then the
-commits of both partners in parallel; the vehicle's commit reply carries the pantograph's head
-response for the next step. Message data are ``array.array('d')``: assigning a numpy array to
-``Float64MultiArray.data`` costs about 1 ms, an array.array about 10 microseconds.
+Per step on the converged path there is one exchange with each partner, both in flight at
+once. The coupler sends the vehicle ``COMMIT`` (step n under the converged force; the reply
+carries the pantograph's head response for step n + 1) and the catenary ``COMMIT_NEXT``: commit
+step n, then make the impedance trial of step n + 1. That trial needs the head response of
+step n + 1, which only the vehicle's commit reply holds, so the catenary also listens to the
+vehicle's replies (``PEERS``) and takes from there the one whose seq the coupler named in its
+request; meanwhile it commits, in parallel with the vehicle's step. Its reply carries the commit
+(support uplift, Newton counts, nodes when asked) and the trial's result with the inputs it used
+(time, position, head response, stiffness); the coupler uses that trial for step n + 1 only if
+those inputs are exactly the ones its coupling step then asks for, so the graph does the
+in-process run's arithmetic in its order: commit n, trial n + 1. If the vehicle's reply is an
+error or does not come within the timeout, or the coupler sends something else meanwhile, the
+catenary commits without the trial (status ``NO_TRIAL``) and the coupler asks for it in an
+``IMPEDANCE`` exchange; a trial that raises comes back as ``TRIAL_FAILED`` with the exception in
+the label, raised when the coupling step asks for that trial (where the in-process run raises
+it). Extra exchanges: the head response and the impedance trial of step 1, the ``TRIAL``s of the
+Newton fallback when the impedance trial does not close a step, and the plain ``COMMIT`` of the
+last step (no step follows).
+
+Message data are ``array.array('d')``: assigning a numpy array to ``Float64MultiArray.data``
+costs about 1 ms, an array.array about 10 microseconds.
 """
 
 from __future__ import annotations
@@ -33,10 +50,27 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 ROLES = ("catenary", "vehicle_track")
 
-# request kinds (catenary: IMPEDANCE, TRIAL, COMMIT, STOP; vehicle_track: HEAD, COMMIT, STOP)
-IMPEDANCE, TRIAL, COMMIT, STOP, HEAD, ERROR = 1, 2, 3, 4, 5, 9
+# request kinds (catenary: IMPEDANCE, TRIAL, COMMIT, COMMIT_NEXT, STOP; vehicle_track: HEAD,
+# COMMIT, STOP)
+IMPEDANCE, TRIAL, COMMIT, STOP, HEAD, COMMIT_NEXT, ERROR = 1, 2, 3, 4, 5, 6, 9
 KIND_NAMES = {IMPEDANCE: "impedance trial", TRIAL: "trial", COMMIT: "commit", STOP: "stop",
-              HEAD: "head response", ERROR: "error"}
+              HEAD: "head response", COMMIT_NEXT: "commit and next impedance trial",
+              ERROR: "error"}
+# what became of the trial of a COMMIT_NEXT
+TRIAL_MADE, NO_TRIAL, TRIAL_FAILED = 1, 0, 2
+# the catenary's COMMIT_NEXT: request payload (geometry 0/1, t, x, head offset, stiffness, seq
+# of the vehicle's commit request); its reply: support uplift, the three Newton counts, then
+# these fields of the trial, then the nodes when asked
+NEXT_TRIAL_FIELDS = ("status", "t", "x", "z_head0", "c_head", "stiffness", "z_wire", "c_wire",
+                     "contact_force")
+# whose replies each role listens to besides its requests (see above)
+PEERS = {"catenary": ("vehicle_track",), "vehicle_track": ()}
+
+
+def listeners(role: str) -> int:
+    """How many subscriptions the replies of ``role`` must have matched before it is ready:
+    the coupler and the partners that listen to it."""
+    return 1 + sum(role in peers for peers in PEERS.values())
 
 # Only one message is ever in flight per topic (lockstep); the depth is a margin.
 STEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=16,
@@ -47,6 +81,20 @@ STEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=16,
 READY_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                        reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def head_response_of(vehicle_commit_reply) -> tuple[float, float]:
+    """(z0, c) of the next step from a vehicle_track commit reply [z0, c, *vehicle state]."""
+    return float(vehicle_commit_reply[0]), float(vehicle_commit_reply[1])
+
+
+class AnswerWithError(Exception):
+    """Raised by a partner's handler: reply with this payload and this error text (the commit
+    of a COMMIT_NEXT went through, its trial raised)."""
+
+    def __init__(self, payload, error: str):
+        super().__init__(error)
+        self.payload = payload
 
 
 def topic(role: str, what: str) -> str:

@@ -93,9 +93,9 @@ def render(result: dict) -> list[str]:
         "",
         f"- graph / in-process wall time: **{ratio:.2f}** (pair by pair "
         f"{', '.join(f'{x:.2f}' for x in ratios)}); target <= {TARGET_RATIO:g}: {verdict}",
-        f"- exchanges per step: {per_step:.3f} (the catenary's impedance trial, then both "
-        "commits in parallel; the vehicle's commit reply carries the next step's head "
-        "response)",
+        f"- exchanges per step: {per_step:.3f} (one with each partner at once: the vehicle's "
+        "commit reply carries the next step's head response, the catenary's commit reply the "
+        "next step's impedance trial made with it)",
         f"- wall time per exchange seen by the coupler, the partner's computation included: "
         f"{in_exchange:.3f} ms",
         f"- overhead of the graph per step (difference of the stepping times): "
