@@ -14,6 +14,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import psutil
 import pytest
 
@@ -284,3 +285,74 @@ def test_a_bad_scenario_is_refused_before_any_node_starts(tmp_path):
                   "--out", str(tmp_path)])
     assert r.returncode == 2
     assert "speed_kmh" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_the_line_is_live_on_ros_topics(tmp_path):
+    """An outside node on the graph's domain receives the deformed line while the run goes:
+    every geometry topic of the recording, at the geometry rate without a gap, each message
+    the recording's own (same stamp, same points), as many points as the line has nodes,
+    frame ``line``, the contact wire near its height; the supports once. (A viewer joins when
+    discovery has matched it, which took up to 2.6 s here: the run is seconds long, and the
+    test asks for ten frames, not all.)"""
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    from contact_coupler.cli import parse_overrides
+    from contact_coupler.ends import CatenaryEnd
+    from contact_coupler.recording import GEOMETRY, SUPPORT_TOPIC, stride
+    from contact_coupler.scenario import load_scenario
+
+    domain = 200 + os.getpid() % 30  # outside the range the launcher picks from
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    listener = subprocess.Popen(
+        [sys.executable, str(Path(__file__).with_name("line_listener.py")),
+         str(tmp_path / "heard.json")], env=env, stdout=subprocess.PIPE, text=True)
+    try:
+        assert listener.stdout.readline().strip() == "listening"
+        graph = _railcat([*SEED_SHORT, "--graph", "--ros-domain", str(domain), "--record",
+                          "--out", str(tmp_path / "graph")])
+        ended = time.time()
+        assert graph.returncode == 0, graph.stderr
+    finally:
+        listener.send_signal(signal.SIGINT)
+        listener.communicate(timeout=30)
+    heard = json.loads((tmp_path / "heard.json").read_text())
+
+    s = load_scenario(SEED_SHORT[0], parse_overrides(SEED_SHORT[2::2]))
+    line = CatenaryEnd(s).layout()
+    dt = s.simulation.time_step
+    step_ns = stride(50.0, dt) * round(dt * 1e9)  # the default geometry rate
+    sizes = dict(messenger=line.mw_nodes.size, contact_wire=line.cw_nodes.size,
+                 droppers=2 * line.drop_top.size)
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    with Reader(tmp_path / "graph" / "recordings" / s.name) as bag:
+        recorded = {}
+        for c, t_ns, raw in bag.messages():
+            if c.topic.endswith(("/points", "/markers")):
+                recorded.setdefault(c.topic, {})[t_ns] = ts.deserialize_cdr(raw, c.msgtype)
+    run = json.loads((tmp_path / "graph" / "stats.json").read_text())["run"]
+    z_cw = line.nodes0[line.cw_nodes, 2]
+    for name in GEOMETRY:
+        for what in ("points", "markers"):
+            topic = f"/catenary/{name}/{what}"
+            msgs = heard.get(topic, [])
+            assert len(msgs) >= 10, (topic, len(msgs))
+            stamps = [m["stamp_ns"] for m in msgs]
+            assert np.all(np.diff(stamps) == step_ns), topic  # none lost, none repeated
+            # published while the run went: the arrivals spread like the steps did
+            spread = msgs[-1]["wall"] - msgs[0]["wall"]
+            assert spread > 0.3 * (len(msgs) - 1) * step_ns / (dt * 1e9) * run["ms_per_step"] / 1e3
+            assert msgs[0]["wall"] < ended
+            for m in msgs:
+                assert m["frame"] == "line"
+                xyz = np.array(m["xyz"])
+                assert xyz.shape == (sizes[name], 3), topic
+                ref = recorded[topic][m["stamp_ns"]]
+                ref_xyz = (np.frombuffer(bytes(ref.data), np.float32).reshape(-1, 3)
+                           if what == "points" else
+                           np.array([[p.x, p.y, p.z] for p in ref.points]))
+                assert np.array_equal(xyz, ref_xyz), (topic, m["stamp_ns"])
+                if name == "contact_wire":
+                    assert np.all(np.abs(xyz[:, 2] - z_cw) < 0.3), topic
+    supports = heard[SUPPORT_TOPIC]
+    assert len(supports) == 1 and supports[0]["width"] == 2 * line.cw_supports.size

@@ -73,6 +73,9 @@ POINTS, MARKER = "sensor_msgs/msg/PointCloud2", "visualization_msgs/msg/Marker"
 ARRAY, CLOCK, STRING = ("std_msgs/msg/Float64MultiArray", "rosgraph_msgs/msg/Clock",
                         "std_msgs/msg/String")
 DEFAULT_GEOMETRY_HZ = 50.0
+# (topic, type) of the geometry topics, in the order of geometry_channels
+GEOMETRY_TOPICS = tuple((f"/catenary/{name}/{what}", msgtype) for name in GEOMETRY
+                        for what, msgtype in (("points", POINTS), ("markers", MARKER)))
 
 
 class ObserverError(ScenarioError):
@@ -180,6 +183,27 @@ def templates(ts, n_points: int, name: str, line_list: bool):
             _Template(bytes(ts.serialize_cdr(marker, MARKER)), xyz64, True))
 
 
+def geometry_channels(ts, line):
+    """(topic, type, template, node indices, dtype) of each geometry topic: the deformed
+    line's point clouds and markers (``template.make(t_ns, nodes[indices].astype(dtype))``).
+    The recording and the graph's live topics both publish these."""
+    out = []
+    drops = np.column_stack([line.drop_top, line.drop_bot]).ravel()
+    topics = iter(GEOMETRY_TOPICS)
+    for name, idx in zip(GEOMETRY, (line.mw_nodes, line.cw_nodes, drops)):
+        cloud, marker = templates(ts, idx.size, name, line_list=name == "droppers")
+        out.append((*next(topics), cloud, idx, np.float32))
+        out.append((*next(topics), marker, idx, np.float64))
+    return out
+
+
+def support_cloud(ts, line) -> bytes:
+    """The ``SUPPORT_TOPIC`` message: messenger and contact-wire support nodes in pairs."""
+    supports = np.column_stack([line.mw_supports, line.cw_supports]).ravel()
+    cloud, _ = templates(ts, supports.size, "supports", line_list=True)
+    return cloud.make(0, line.nodes0[supports].astype(np.float32))
+
+
 def array_template(ts, n: int, label: str) -> _Template:
     T = ts.types
     dim = T["std_msgs/msg/MultiArrayDimension"](label=label, size=n, stride=n)
@@ -245,16 +269,9 @@ class McapRecorder:
         def conn(topic, msgtype):
             return w.add_connection(topic, msgtype, typestore=ts, offered_qos_profiles=qos)
 
-        self.geometry = []  # (connection, template, node index array) x (points, markers)
-        drops = np.column_stack([line.drop_top, line.drop_bot]).ravel()
-        for name, idx in zip(GEOMETRY, (line.mw_nodes, line.cw_nodes, drops)):
-            cloud, marker = templates(ts, idx.size, name, line_list=name == "droppers")
-            self.geometry.append((conn(f"/catenary/{name}/points", POINTS), cloud, idx,
-                                  np.float32))
-            self.geometry.append((conn(f"/catenary/{name}/markers", MARKER), marker, idx,
-                                  np.float64))
-        supports = np.column_stack([line.mw_supports, line.cw_supports]).ravel()
-        sup_cloud, _ = templates(ts, supports.size, "supports", line_list=True)
+        # (connection, template, node index array, dtype) x (points, markers)
+        self.geometry = [(conn(topic, msgtype), *rest)
+                         for topic, msgtype, *rest in geometry_channels(ts, line)]
         self.scalars = [(conn(topic, ARRAY), array_template(ts, 1, label))
                         for topic, label in SCALAR_TOPICS]
         n_sup = line.cw_supports.size
@@ -272,8 +289,7 @@ class McapRecorder:
         self.statistics_conn = conn(STATISTICS_TOPIC, STRING)
         text = self.scenario_text if self.scenario_text is not None else scenario.text
         self._write([(self.scenario_conn, 0, string_message(ts, text)),
-                     (conn(SUPPORT_TOPIC, POINTS), 0,
-                      sup_cloud.make(0, line.nodes0[supports].astype(np.float32)))])
+                     (conn(SUPPORT_TOPIC, POINTS), 0, support_cloud(ts, line))])
         self._value = np.zeros(1)
 
     def step(self, sample, nodes) -> None:

@@ -17,6 +17,8 @@ Parameters: those of ``node_common`` and
 - ``quiet`` (bool): no progress display;
 - ``run_args`` (string array): further ``railcat run`` options for the recording and viewer,
   parsed as on the command line.
+
+The deformed line goes out live on the recording's geometry topics (``line_topics``).
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ from std_msgs.msg import Float64MultiArray, String  # noqa: E402
 
 from vehicle_track_sim.vehicle_track_node import unflatten  # noqa: E402
 
+from .line_topics import LineTopics  # noqa: E402
 from .protocol import (COMMIT, COMMIT_NEXT, ERROR, HEAD, IMPEDANCE, KIND_NAMES,  # noqa: E402
                        NEXT_TRIAL_FIELDS, READY_QOS, ROLES, STEP_QOS, STOP, TRIAL,
                        TRIAL_FAILED, TRIAL_MADE, head_response_of, layout_from_json, message,
@@ -300,7 +303,7 @@ def main(argv: list[str] | None = None) -> int:
             out_param = node.get_parameter("out").value
             out = Path(out_param) if out_param else Path("recordings") / s.name
             out.mkdir(parents=True, exist_ok=True)
-            observers = _observers(run_args, out, s)
+            observers = _observers(node, run_args, out, s)
         except (ScenarioError, UsageError) as e:
             nc.error("coupler", str(e))
             return nc.EXIT_USAGE
@@ -338,10 +341,9 @@ def main(argv: list[str] | None = None) -> int:
         nc.shutdown(node, executor)
 
 
-def _observers(run_args: list[str], out: Path, s) -> list:
-    """The recording and viewer observers from ``railcat run`` options, if any."""
-    if not run_args:
-        return []
+def _observers(node, run_args: list[str], out: Path, s) -> list:
+    """The recording and viewer observers from ``railcat run`` options, if any, and the live
+    line topics (at the options' geometry rate)."""
     import argparse
     from ..cli import UsageError
     from .. import live
@@ -352,7 +354,8 @@ def _observers(run_args: list[str], out: Path, s) -> list:
     except SystemExit:
         raise UsageError(f"parameter 'run_args': {run_args!r}: not valid railcat run "
                          "recording/viewer options") from None
-    return live.observers_from_args(args, out, s)
+    return [*live.observers_from_args(args, out, s),
+            LineTopics(node, s.simulation.time_step, args.geometry_hz)]
 
 
 def _write_graph_info(out: Path, link: RosTransport, saw: dict) -> None:

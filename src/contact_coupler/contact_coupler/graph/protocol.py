@@ -76,11 +76,12 @@ def listeners(role: str) -> int:
 STEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=16,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
-# A partner is ready long before the coupler may have subscribed: the last ready message is
-# kept for late joiners.
-READY_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                       reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# The last message kept for late joiners ("latched").
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# A partner is ready long before the coupler may have subscribed.
+READY_QOS = LATCHED_QOS
 
 
 def head_response_of(vehicle_commit_reply) -> tuple[float, float]:
