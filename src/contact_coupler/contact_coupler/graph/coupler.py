@@ -74,6 +74,8 @@ class RosTransport:
         self.commits = 0  # committed steps
         self.exchanges = 0  # round trips (parallel requests count once)
         self.exchange_s = 0.0  # wall time spent in them
+        self.publish_s = 0.0  # of it, building and publishing the requests
+        self.partner_times = dict.fromkeys(ROLES)  # (compute_s, publish_s) from their goodbye
         self._next_head = None
         self._next_trial = None  # (status, inputs, outputs, error) of the trial ahead
         self.trials_ahead = dict.fromkeys(("used", "not_made", "asked"), 0)
@@ -109,7 +111,9 @@ class RosTransport:
     def _send(self, role, step, kind, payload=()) -> None:
         self.seq[role] += 1
         self.replies[role] = None
+        t0 = time.perf_counter()
         self.req[role].publish(message(self.seq[role], step, kind, payload))
+        self.publish_s += time.perf_counter() - t0
 
     def _receive(self, roles, step, kind, limit=None, skip_older=False, count=True) -> dict:
         """The payloads of the replies of ``roles`` to their pending requests; the error text
@@ -267,8 +271,11 @@ class RosTransport:
                 continue
             try:
                 self._send(r, 0, STOP)
-                saw[r] = int(self._receive((r,), 0, STOP, limit=STOP_WAIT_S,
-                                           skip_older=True)[r][0])
+                seen, *times = self._receive((r,), 0, STOP, limit=STOP_WAIT_S,
+                                             skip_older=True)[r]
+                saw[r] = int(seen)
+                self.partner_times[r] = dict(zip(("compute_s", "peer_wait_s", "publish_s"),
+                                                 times))
             except self.PartnerLost:
                 saw[r] = None
         return saw
@@ -365,6 +372,10 @@ def _write_graph_info(out: Path, link: RosTransport, saw: dict) -> None:
                exchanges_per_step=link.exchanges / max(link.commits, 1),
                exchange_wall_s=link.exchange_s,
                ms_per_exchange=1e3 * link.exchange_s / max(link.exchanges, 1),
+               coupler_publish_s=link.publish_s,
+               # wall time each partner spent answering (its subsystem's calls; of it, waiting
+               # for a peer's reply) and publishing
+               partner_times=link.partner_times,
                requests_sent={r: link.seq[r] for r in ROLES},
                requests_seen_by_partner=saw)
     (out / "graph.json").write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")

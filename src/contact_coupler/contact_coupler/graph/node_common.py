@@ -103,7 +103,15 @@ class Inbox:
         self.context, self.subs = node.context, list(subscriptions)
 
     def wait(self, timeout_s: float) -> int:
-        """Wait up to ``timeout_s`` for a message; dispatch every one there is; how many."""
+        """Wait up to ``timeout_s`` for a message; dispatch every one there is; how many.
+        (Polling instead of sleeping in the wait set, for up to 1-2 ms before a reply, made
+        a graph step slower on two loaded cores: the poller takes the core another node
+        needs.)"""
+        self.block(timeout_s)
+        return self.dispatch()
+
+    def block(self, timeout_s: float) -> None:
+        """Wait up to ``timeout_s`` until a subscription has a message (or return at once)."""
         with ExitStack() as stack:
             stack.enter_context(self.context.handle)
             for sub in self.subs:
@@ -113,6 +121,9 @@ class Inbox:
             for sub in self.subs:
                 ws.add_subscription(sub.handle)
             ws.wait(max(int(timeout_s * 1e9), 0))
+
+    def dispatch(self) -> int:
+        """Take every message there is and call its subscription's callback; how many."""
         n = 0
         for sub in self.subs:
             while True:

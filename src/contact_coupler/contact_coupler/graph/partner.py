@@ -76,6 +76,8 @@ class _Partner:
         self.token = p["run_token"]
         self.last_request = None
         self.step = None  # of the request being answered
+        # wall time in the handler (of it, waiting for a peer's reply) and in publish
+        self.compute_s = self.peer_wait_s = self.publish_s = 0.0
         self.failure = None
         self.stopped = False
 
@@ -120,6 +122,12 @@ class _Partner:
         """The payload of ``role``'s reply ``seq`` to the coupler (see the module docstring)."""
         got = self.peer_replies[role]
         t0 = time.monotonic()
+        try:
+            return self._reply_of(role, seq, kind, got, t0)
+        finally:
+            self.peer_wait_s += time.monotonic() - t0
+
+    def _reply_of(self, role, seq, kind, got, t0):
         while True:
             while got:
                 rseq, rstep, rkind, payload, _ = unpack(got[0])
@@ -152,11 +160,15 @@ class _Partner:
             self.reply.publish(message(seq, step, ERROR, error=f"SequenceError: {e}"))
             return
         if kind == STOP:
-            # the coupler checks that we saw exactly the requests it sent
-            self.reply.publish(message(seq, step, STOP, (self.seq.last,)))
+            # the coupler checks that we saw exactly the requests it sent; the times say where
+            # a graph step's time went (graph.json)
+            self.reply.publish(message(seq, step, STOP,
+                                       (self.seq.last, self.compute_s, self.peer_wait_s,
+                                        self.publish_s)))
             self.stopped = True
             return
         self.step = step
+        t0 = time.perf_counter()
         try:
             out = self.handler.answer(kind, payload, self)
         except AnswerWithError as e:
@@ -174,4 +186,7 @@ class _Partner:
         except Exception as e:  # a diverging subsystem: the coupler reports it and stops
             self.reply.publish(message(seq, step, ERROR, error=f"{type(e).__name__}: {e}"))
             return
+        t1 = time.perf_counter()
         self.reply.publish(message(seq, step, kind, out))
+        self.compute_s += t1 - t0
+        self.publish_s += time.perf_counter() - t1
