@@ -43,7 +43,7 @@ def test_the_section_states_the_ratio_the_overhead_and_where_it_goes():
     assert "taken out) | 1.000 |" in text
     assert "waiting for a free core | 0.600 |" in text
     assert "| spin | 0.150 | 0.300 | 0.040 | 0.020 | 0.200 |" in text
-    assert "best variant by median round trip: spin" in text
+    assert "the fastest median round trip in this invocation: spin" in text
 
 
 def test_a_slow_graph_is_reported_as_not_meeting_the_targets():

@@ -7,9 +7,10 @@ of the coupling step becomes a request and waits for the reply with the same seq
 step and kind (``protocol``), except where a reply has answered it ahead: the head response of
 step n + 1 comes with the vehicle's commit of step n, and the catenary's impedance trial of
 step n + 1 with its commit of step n (``COMMIT_NEXT``), used only when the coupling step asks
-for exactly that trial, so that the converged path costs one exchange per step. Before step 0 it waits for both partners' ready messages (which
-carry their state at t = 0 and must carry this run's token) and for their request
-subscriptions to match, so no message is published before discovery. A partner that does not
+for exactly that trial, so that the converged path costs one exchange per step. Before step 0
+it waits for both partners' ready messages (which carry their state at t = 0 and must carry
+this run's token) and for their request subscriptions to match, so no message is published
+before discovery. A partner that does not
 answer within ``timeout_s`` is reported by name and the run stops with its outputs written.
 
 Parameters: those of ``node_common`` and
@@ -74,13 +75,15 @@ class RosTransport:
         self.commits = 0  # committed steps
         self.exchanges = 0  # round trips (parallel requests count once)
         self.exchange_s = 0.0  # wall time spent in them
-        self.publish_s = 0.0  # of it, building and publishing the requests
-        self.partner_times = dict.fromkeys(ROLES)  # (compute_s, publish_s) from their goodbye
+        self.publish_s = 0.0  # wall time building and publishing the requests
+        # each partner's compute_s, peer_wait_s and publish_s, from its goodbye
+        self.partner_times = dict.fromkeys(ROLES)
         self._next_head = None
         self._next_trial = None  # (status, inputs, outputs, error) of the trial ahead
         self.trials_ahead = dict.fromkeys(("used", "not_made", "asked"), 0)
         self._newton = (0, 0, 0)  # the catenary's trials, Newton iterations, local ones
         self.lost = set()  # partners that went silent
+        self.saw = None  # what the partners saw, once stopped
         self._wait_ready(startup_timeout_s)
 
     # --- protocol ------------------------------------------------------------------------
@@ -264,8 +267,11 @@ class RosTransport:
 
     def stop(self) -> dict:
         """Tell both partners the run is over; what they saw (None where they did not answer
-        within ``STOP_WAIT_S``). Raises nothing: the run's own outcome matters more."""
-        saw = dict.fromkeys(ROLES)
+        within ``STOP_WAIT_S``). Raises nothing: the run's own outcome matters more. Once
+        only: later calls give the first one's answer."""
+        if self.saw is not None:
+            return self.saw
+        self.saw = saw = dict.fromkeys(ROLES)
         for r in ROLES:
             if r in self.lost:
                 continue
@@ -279,6 +285,28 @@ class RosTransport:
             except self.PartnerLost:
                 saw[r] = None
         return saw
+
+
+class _Goodbye:
+    """Observer, first of the run's: stops the partners as soon as the loop has ended, before
+    the outputs are written (a partner hears nothing meanwhile, and writing the outputs of a
+    run interrupted early took longer than a short --partner-timeout on loaded cores: the
+    partners took the coupler for gone and left without a goodbye)."""
+
+    def __init__(self, link: RosTransport):
+        self.link = link
+
+    def wants_geometry(self, k: int) -> bool:
+        return False
+
+    def begin(self, scenario, line) -> None:
+        pass
+
+    def step(self, sample, nodes) -> None:
+        pass
+
+    def end(self, result) -> None:
+        self.link.stop()
 
 
 def _clock(t: float) -> Clock:
@@ -326,7 +354,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             status = run_and_report(s, out, p["overrides"],
                                     quiet=node.get_parameter("quiet").value, link=link,
-                                    observers=observers,
+                                    observers=[_Goodbye(link), *observers],
                                     banner="  graph            catenary, vehicle_track and "
                                            "coupler nodes over ROS 2 topics")
         except (ScenarioError, UsageError) as e:  # e.g. a recording that cannot be opened

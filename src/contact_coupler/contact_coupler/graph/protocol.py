@@ -32,9 +32,13 @@ error or does not come within the timeout, or the coupler sends something else m
 catenary commits without the trial (status ``NO_TRIAL``) and the coupler asks for it in an
 ``IMPEDANCE`` exchange; a trial that raises comes back as ``TRIAL_FAILED`` with the exception in
 the label, raised when the coupling step asks for that trial (where the in-process run raises
-it). Extra exchanges: the head response and the impedance trial of step 1, the ``TRIAL``s of the
-Newton fallback when the impedance trial does not close a step, and the plain ``COMMIT`` of the
-last step (no step follows).
+it). Extra exchanges: the head response and the impedance trial of step 1, and the ``TRIAL``s
+of the Newton fallback when the impedance trial does not close a step; the last step's commit
+is a plain ``COMMIT`` (no step follows). A trial's reply carries the catenary's Newton counts.
+
+``STOP`` ends a run: its reply carries the number of requests the partner saw (the coupler
+checks it against what it sent) and the wall time it spent in its subsystem's calls, of that
+waiting for a peer's reply, and publishing (``graph.json``).
 
 Message data are ``array.array('d')``: assigning a numpy array to ``Float64MultiArray.data``
 costs about 1 ms, an array.array about 10 microseconds.

@@ -50,6 +50,7 @@ PROFILES = (("default: blocking wait set, Fast DDS default transports, 12 double
             ("pinned to two cores", dict(cpus=(0, 1))),
             ("a node table's size (11 600 doubles)", dict(doubles=11600)))
 PROFILE_N = {True: 500, False: 2000}
+PROFILE_REPEATS = {True: 1, False: 3}
 RUNS = {True: 2, False: 3}
 # --quick: the first two spans, the second evaluated (a window needs a span of run-in)
 QUICK_STRETCH = ["--set", "simulation.end_position=96.0", "--set", "evaluation.first_span=2",
@@ -84,7 +85,17 @@ def measure(quick: bool) -> dict:
         for i in range(RUNS[quick]):
             for kind in ("inprocess", "graph"):
                 runs[kind].append(_one(Path(tmp) / f"{kind}{i}", quick, kind == "graph"))
-    profiles = [dict(label=label, **profile(PROFILE_N[quick], **kw)) for label, kw in PROFILES]
+    # the variants round-robin, PROFILE_REPEATS times: a burst of other work on the cores then
+    # falls on all of them alike, and each variant's numbers are medians over its repeats
+    reps = [[profile(PROFILE_N[quick], **kw) for _, kw in PROFILES]
+            for _ in range(PROFILE_REPEATS[quick])]
+    profiles = []
+    for i, (label, _) in enumerate(PROFILES):
+        mine = [rep[i] for rep in reps]
+        profiles.append(dict(mine[0], label=label, repeats=len(mine),
+                             **{k: statistics.median(m[k] for m in mine)
+                                for k in ("rtt_ms", "rtt_mean_ms", "rtt_p90_ms", "send_ms",
+                                          "take_ms", "cpu_ms")}))
     return dict(scenario=SCENARIO, quick=quick, runs=runs, profiles=profiles,
                 load=[load0, os.getloadavg()[0]], cores=os.cpu_count())
 
@@ -180,8 +191,10 @@ def render(result: dict) -> list[str]:
         lines += [
             f"One exchange alone (`python -m contact_coupler.reports.exchange_profile`: "
             f"{base['n']} round trips of the lockstep's own messages between two processes, "
-            "nothing computed at either end; the Python side is building, publishing, taking "
-            "and unpacking the two messages; CPU of both processes per round trip):",
+            "nothing computed at either end; publish and take are the Python side of one "
+            "message: building and publishing it, taking and unpacking it; CPU of both "
+            f"processes per round trip; each variant {base.get('repeats', 1)} times, the "
+            "variants in turn, medians):",
             "",
             "| variant | round trip [ms], median | 90 % | publish [ms] | take [ms] | CPU [ms] |",
             "|---|---:|---:|---:|---:|---:|",
@@ -195,8 +208,11 @@ def render(result: dict) -> list[str]:
             f"{base['rtt_mean_ms'] - 2 * (base['send_ms'] + base['take_ms']):.3f} ms, is "
             "delivery and wake-ups (a publish is timed until the middleware returns, which "
             "with synchronous delivery may include the reader being woken on its core)",
-            f"- best variant by median round trip: "
-            f"{min(profiles, key=lambda p: p['rtt_ms'])['label']}",
+            f"- the fastest median round trip in this invocation: "
+            f"{min(profiles, key=lambda p: p['rtt_ms'])['label']}; against the default: "
+            + ", ".join(f"{p['label'].split(' (')[0]} {p['rtt_ms'] / base['rtt_ms']:.2f}x"
+                        for p in profiles[1:])
+            + " (the graph runs with the default)",
             "- a step's critical path holds three such hops (coupler -> vehicle_track -> "
             "catenary -> coupler) plus the two requests the coupler publishes one after the "
             "other",
