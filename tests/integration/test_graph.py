@@ -184,8 +184,12 @@ def test_partner_refuses_a_gap(tmp_path):
 
 
 def _start_graph(out, extra=()):
+    from contact_coupler.graph.launcher import _claim_domain
+    domain, lock = _claim_domain(None)  # a free one, named so that the test can listen in
+    lock.close()
     proc = subprocess.Popen([RAILCAT, "run", *SEED_LONG, "--graph", "--quiet", "--out",
-                             str(out), "--partner-timeout", str(TIMEOUT_S), *extra],
+                             str(out), "--partner-timeout", str(TIMEOUT_S), "--ros-domain",
+                             str(domain), *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     launcher = psutil.Process(proc.pid)
     # the header is printed once the partners are ready; then the steps begin
@@ -202,8 +206,39 @@ def _start_graph(out, extra=()):
             if module in cmd:
                 children[role] = c
     assert set(children) == {"catenary", "vehicle_track", "coupler"}
-    time.sleep(1.5)  # well inside the ~3500 steps
+    _wait_for_clock(domain, 0.02)  # well inside the ~3500 steps of 0.5 ms
     return proc, children
+
+
+def _wait_for_clock(domain: int, t_s: float, limit_s: float = 120.0) -> None:
+    """Until the graph's /clock says ``t_s`` (a fixed sleep was too short on loaded cores,
+    where the first steps took longer than it)."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rosgraph_msgs.msg import Clock
+
+    from contact_coupler.graph.protocol import STEP_QOS
+    old = os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE")
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain)
+    try:
+        node = rclpy.create_node("clock_probe", context=context)
+        now = [0.0]
+        node.create_subscription(Clock, "/clock", lambda m: now.__setitem__(
+            0, m.clock.sec + 1e-9 * m.clock.nanosec), STEP_QOS)
+        ex = SingleThreadedExecutor(context=context)
+        ex.add_node(node)
+        t0 = time.monotonic()
+        while now[0] < t_s:
+            assert time.monotonic() - t0 < limit_s, "the graph's clock did not advance"
+            ex.spin_once(timeout_sec=0.05)
+    finally:
+        rclpy.try_shutdown(context=context)
+        if old is None:
+            os.environ.pop("ROS_AUTOMATIC_DISCOVERY_RANGE")
+        else:
+            os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = old
 
 
 def _assert_all_gone(children, within):
