@@ -54,3 +54,11 @@ def test_a_slow_graph_is_reported_as_not_meeting_the_targets():
 def test_a_small_overhead_meets_its_target():
     text = "\n".join(bench_graph.render(_result([50.0, 52.0, 51.0], graph_ms=3.7)))
     assert "**0.250 ms**; target <= 0.3 ms: met" in text
+
+
+def test_no_verdict_when_other_work_shared_the_cores():
+    result = _result([50.0, 52.0, 51.0], graph_ms=3.7)
+    result["load"] = [12.8, 10.6]
+    text = "\n".join(bench_graph.render(result))
+    assert "met" not in text.replace("not judged", "")
+    assert text.count("**not judged**: load above the 2 cores") == 2

@@ -140,6 +140,12 @@ def render(result: dict) -> list[str]:
     stretch = "its first two spans" if result["quick"] else "its whole line"
     verdict = "met" if ratio <= TARGET_RATIO else "**not met**"
     verdict_overhead = "met" if overhead <= TARGET_OVERHEAD_MS else "**not met**"
+    if max(result["load"]) > result["cores"]:
+        # more runnable work than cores: the in-process run loses its core to the others as
+        # much as the graph does, and the comparison measures the sharing (measured at a load
+        # of 13 on 2 cores: in-process 10 ms/step, graph 4 ms)
+        verdict = verdict_overhead = (f"**not judged**: load above the {result['cores']} "
+                                      "cores, run again on a quiet machine")
 
     def share(rows):
         return statistics.median(r["cpu_s"] / r["wall_s"] for r in rows)
