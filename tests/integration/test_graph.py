@@ -14,6 +14,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import psutil
 import pytest
 
@@ -54,7 +55,10 @@ def seed_pair(tmp_path_factory):
 
 def test_graph_gives_the_in_process_time_series(seed_pair):
     """Every column of timeseries.csv (10 significant digits, so agreement to better than
-    1e-9 relative) and every statistic are the same."""
+    1e-9 relative), every statistic and the iteration counts are the same. The counts catch
+    what ten digits may not: a catenary trial repeated or made from another state (a Newton
+    solve started elsewhere converges to the same ten digits in another number of
+    iterations)."""
     inproc, graph, _ = seed_pair
     head_a, rows_a = _columns(inproc / "timeseries.csv")
     head_b, rows_b = _columns(graph / "timeseries.csv")
@@ -67,20 +71,64 @@ def test_graph_gives_the_in_process_time_series(seed_pair):
         if key not in ("run",):
             assert a[key] == b[key], key
     assert a["std_N"] is not None
+    for key in ("steps", "iterations_mean", "newton_iterations_mean", "newton_local_mean"):
+        assert a["run"][key] == b["run"][key], key
 
 
 def test_every_request_was_answered_in_order(seed_pair):
     """The partners count the requests they saw (refusing any gap or reordering, see
-    test_partner_refuses_a_gap); at the stop they must have seen exactly what was sent."""
+    test_partner_refuses_a_gap); at the stop they must have seen exactly what was sent. On
+    the converged path one exchange per step: the catenary's commit carries the next step's
+    impedance trial, the vehicle's commit the next step's head response."""
     _, graph, _ = seed_pair
     info = json.loads((graph / "graph.json").read_text())
-    steps = json.loads((graph / "stats.json").read_text())["run"]["steps"]
+    run = json.loads((graph / "stats.json").read_text())["run"]
+    steps = run["steps"]
+    iterations = round(run["iterations_mean"] * steps)  # coupling iterations of all steps
+    newton_trials = iterations - steps  # the trials of the fallback, one per extra iteration
     assert info["steps"] == steps
     assert info["requests_seen_by_partner"] == info["requests_sent"]
-    # one head response + per step one commit; the catenary one trial + one commit per step
+    # vehicle: the head response of step 1, a commit per step, the stop
     assert info["requests_sent"]["vehicle_track"] == steps + 2
-    assert info["requests_sent"]["catenary"] >= 2 * steps + 1
-    assert 2.0 <= info["exchanges_per_step"] < 2.1
+    # catenary: the impedance trial of step 1, a commit per step, the fallback's trials, stop
+    assert info["requests_sent"]["catenary"] == 1 + steps + newton_trials + 1
+    # every later step took its impedance trial from the previous commit
+    assert info["catenary_trials_ahead"] == dict(used=steps - 1, not_made=0, asked=1)
+    # step 1's head response and impedance trial, a commit per step, the fallback, two stops
+    assert info["exchanges"] == 2 + steps + newton_trials + 2
+    assert info["exchanges_per_step"] < 1.01
+
+
+@pytest.mark.parametrize("tolerance", ["3.0e-16", "1.0e-16"])
+def test_the_newton_fallback_gives_the_in_process_numbers(tmp_path, tolerance):
+    """A coupling tolerance near round-off makes the impedance trial fail its check at some
+    steps, so the Newton fallback runs after the trial the catenary made ahead (3e-16: some
+    steps, all converge; 1e-16: the coupling diverges after ~110 steps, and the graph must stop
+    where the in-process run stops, with its words)."""
+    args = [SHORT_LINE, "--set", f"simulation.coupling.tolerance={tolerance}"]
+    inproc = _railcat([*args, "--out", str(tmp_path / "inproc")])
+    graph = _railcat([*args, "--graph", "--out", str(tmp_path / "graph")])
+    assert inproc.returncode == graph.returncode, graph.stderr
+    assert _columns(tmp_path / "inproc" / "timeseries.csv") == _columns(
+        tmp_path / "graph" / "timeseries.csv")
+    a = json.loads((tmp_path / "inproc" / "stats.json").read_text())
+    b = json.loads((tmp_path / "graph" / "stats.json").read_text())
+    assert a["failure"] == b["failure"]
+    for key in ("steps", "iterations_mean", "newton_iterations_mean", "newton_local_mean"):
+        assert a["run"][key] == b["run"][key], key
+    steps = b["run"]["steps"]
+    newton_trials = round(b["run"]["iterations_mean"] * steps) - steps
+    assert newton_trials > 20  # the fallback did run
+    info = json.loads((tmp_path / "graph" / "graph.json").read_text())
+    assert info["requests_seen_by_partner"] == info["requests_sent"]
+    # the catenary's requests besides step 1's impedance trial, the stop and the commits
+    trials = info["requests_sent"]["catenary"] - 2 - steps
+    if a["failure"] is None:
+        assert trials == newton_trials
+    else:  # the diverging step: its fallback's trials (all but its first iteration, the
+        # impedance trial made ahead) were sent but it was never committed
+        assert "did not converge in 30 iterations" in a["failure"]
+        assert trials == newton_trials + 30 - 1
 
 
 def test_partner_refuses_a_gap(tmp_path):
@@ -136,8 +184,12 @@ def test_partner_refuses_a_gap(tmp_path):
 
 
 def _start_graph(out, extra=()):
+    from contact_coupler.graph.launcher import _claim_domain
+    domain, lock = _claim_domain(None)  # a free one, named so that the test can listen in
+    lock.close()
     proc = subprocess.Popen([RAILCAT, "run", *SEED_LONG, "--graph", "--quiet", "--out",
-                             str(out), "--partner-timeout", str(TIMEOUT_S), *extra],
+                             str(out), "--partner-timeout", str(TIMEOUT_S), "--ros-domain",
+                             str(domain), *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     launcher = psutil.Process(proc.pid)
     # the header is printed once the partners are ready; then the steps begin
@@ -154,8 +206,39 @@ def _start_graph(out, extra=()):
             if module in cmd:
                 children[role] = c
     assert set(children) == {"catenary", "vehicle_track", "coupler"}
-    time.sleep(1.5)  # well inside the ~3500 steps
+    _wait_for_clock(domain, 0.02)  # well inside the ~3500 steps of 0.5 ms
     return proc, children
+
+
+def _wait_for_clock(domain: int, t_s: float, limit_s: float = 120.0) -> None:
+    """Until the graph's /clock says ``t_s`` (a fixed sleep was too short on loaded cores,
+    where the first steps took longer than it)."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rosgraph_msgs.msg import Clock
+
+    from contact_coupler.graph.protocol import STEP_QOS
+    old = os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE")
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain)
+    try:
+        node = rclpy.create_node("clock_probe", context=context)
+        now = [0.0]
+        node.create_subscription(Clock, "/clock", lambda m: now.__setitem__(
+            0, m.clock.sec + 1e-9 * m.clock.nanosec), STEP_QOS)
+        ex = SingleThreadedExecutor(context=context)
+        ex.add_node(node)
+        t0 = time.monotonic()
+        while now[0] < t_s:
+            assert time.monotonic() - t0 < limit_s, "the graph's clock did not advance"
+            ex.spin_once(timeout_sec=0.05)
+    finally:
+        rclpy.try_shutdown(context=context)
+        if old is None:
+            os.environ.pop("ROS_AUTOMATIC_DISCOVERY_RANGE")
+        else:
+            os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = old
 
 
 def _assert_all_gone(children, within):
@@ -237,3 +320,74 @@ def test_a_bad_scenario_is_refused_before_any_node_starts(tmp_path):
                   "--out", str(tmp_path)])
     assert r.returncode == 2
     assert "speed_kmh" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_the_line_is_live_on_ros_topics(tmp_path):
+    """An outside node on the graph's domain receives the deformed line while the run goes:
+    every geometry topic of the recording, at the geometry rate without a gap, each message
+    the recording's own (same stamp, same points), as many points as the line has nodes,
+    frame ``line``, the contact wire near its height; the supports once. (A viewer joins when
+    discovery has matched it, which took up to 2.6 s here: the run is seconds long, and the
+    test asks for ten frames, not all.)"""
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    from contact_coupler.cli import parse_overrides
+    from contact_coupler.ends import CatenaryEnd
+    from contact_coupler.recording import GEOMETRY, SUPPORT_TOPIC, stride
+    from contact_coupler.scenario import load_scenario
+
+    domain = 200 + os.getpid() % 30  # outside the range the launcher picks from
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    listener = subprocess.Popen(
+        [sys.executable, str(Path(__file__).with_name("line_listener.py")),
+         str(tmp_path / "heard.json")], env=env, stdout=subprocess.PIPE, text=True)
+    try:
+        assert listener.stdout.readline().strip() == "listening"
+        graph = _railcat([*SEED_SHORT, "--graph", "--ros-domain", str(domain), "--record",
+                          "--out", str(tmp_path / "graph")])
+        ended = time.time()
+        assert graph.returncode == 0, graph.stderr
+    finally:
+        listener.send_signal(signal.SIGINT)
+        listener.communicate(timeout=30)
+    heard = json.loads((tmp_path / "heard.json").read_text())
+
+    s = load_scenario(SEED_SHORT[0], parse_overrides(SEED_SHORT[2::2]))
+    line = CatenaryEnd(s).layout()
+    dt = s.simulation.time_step
+    step_ns = stride(50.0, dt) * round(dt * 1e9)  # the default geometry rate
+    sizes = dict(messenger=line.mw_nodes.size, contact_wire=line.cw_nodes.size,
+                 droppers=2 * line.drop_top.size)
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    with Reader(tmp_path / "graph" / "recordings" / s.name) as bag:
+        recorded = {}
+        for c, t_ns, raw in bag.messages():
+            if c.topic.endswith(("/points", "/markers")):
+                recorded.setdefault(c.topic, {})[t_ns] = ts.deserialize_cdr(raw, c.msgtype)
+    run = json.loads((tmp_path / "graph" / "stats.json").read_text())["run"]
+    z_cw = line.nodes0[line.cw_nodes, 2]
+    for name in GEOMETRY:
+        for what in ("points", "markers"):
+            topic = f"/catenary/{name}/{what}"
+            msgs = heard.get(topic, [])
+            assert len(msgs) >= 10, (topic, len(msgs))
+            stamps = [m["stamp_ns"] for m in msgs]
+            assert np.all(np.diff(stamps) == step_ns), topic  # none lost, none repeated
+            # published while the run went: the arrivals spread like the steps did
+            spread = msgs[-1]["wall"] - msgs[0]["wall"]
+            assert spread > 0.3 * (len(msgs) - 1) * step_ns / (dt * 1e9) * run["ms_per_step"] / 1e3
+            assert msgs[0]["wall"] < ended
+            for m in msgs:
+                assert m["frame"] == "line"
+                xyz = np.array(m["xyz"])
+                assert xyz.shape == (sizes[name], 3), topic
+                ref = recorded[topic][m["stamp_ns"]]
+                ref_xyz = (np.frombuffer(bytes(ref.data), np.float32).reshape(-1, 3)
+                           if what == "points" else
+                           np.array([[p.x, p.y, p.z] for p in ref.points]))
+                assert np.array_equal(xyz, ref_xyz), (topic, m["stamp_ns"])
+                if name == "contact_wire":
+                    assert np.all(np.abs(xyz[:, 2] - z_cw) < 0.3), topic
+    supports = heard[SUPPORT_TOPIC]
+    assert len(supports) == 1 and supports[0]["width"] == 2 * line.cw_supports.size

@@ -4,9 +4,13 @@
 
 ``RosTransport`` is the loop's link to the ``catenary`` and ``vehicle_track`` nodes: each call
 of the coupling step becomes a request and waits for the reply with the same sequence number,
-step and kind (``protocol``). Before step 0 it waits for both partners' ready messages (which
-carry their state at t = 0 and must carry this run's token) and for their request
-subscriptions to match, so no message is published before discovery. A partner that does not
+step and kind (``protocol``), except where a reply has answered it ahead: the head response of
+step n + 1 comes with the vehicle's commit of step n, and the catenary's impedance trial of
+step n + 1 with its commit of step n (``COMMIT_NEXT``), used only when the coupling step asks
+for exactly that trial, so that the converged path costs one exchange per step. Before step 0
+it waits for both partners' ready messages (which carry their state at t = 0 and must carry
+this run's token) and for their request subscriptions to match, so no message is published
+before discovery. A partner that does not
 answer within ``timeout_s`` is reported by name and the run stops with its outputs written.
 
 Parameters: those of ``node_common`` and
@@ -14,6 +18,8 @@ Parameters: those of ``node_common`` and
 - ``quiet`` (bool): no progress display;
 - ``run_args`` (string array): further ``railcat run`` options for the recording and viewer,
   parsed as on the command line.
+
+The deformed line goes out live on the recording's geometry topics (``line_topics``).
 """
 
 from __future__ import annotations
@@ -31,8 +37,11 @@ from std_msgs.msg import Float64MultiArray, String  # noqa: E402
 
 from vehicle_track_sim.vehicle_track_node import unflatten  # noqa: E402
 
-from .protocol import (COMMIT, ERROR, HEAD, IMPEDANCE, KIND_NAMES, READY_QOS, ROLES,  # noqa
-                       STEP_QOS, STOP, TRIAL, layout_from_json, message, topic, unpack)
+from .line_topics import LineTopics  # noqa: E402
+from .protocol import (COMMIT, COMMIT_NEXT, ERROR, HEAD, IMPEDANCE, KIND_NAMES,  # noqa: E402
+                       NEXT_TRIAL_FIELDS, READY_QOS, ROLES, STEP_QOS, STOP, TRIAL,
+                       TRIAL_FAILED, TRIAL_MADE, head_response_of, layout_from_json, message,
+                       topic, unpack)
 
 STOP_WAIT_S = 2.0  # how long to wait for the partners' goodbye at the end
 
@@ -42,16 +51,18 @@ class RosTransport:
 
     def __init__(self, node, executor, s, timeout_s: float, startup_timeout_s: float,
                  run_token: str = ""):
-        from ..simulation import PartnerLost
+        from ..simulation import PartnerLost, step_positions
         self.PartnerLost = PartnerLost
         self.node, self.executor, self.s = node, executor, s
         self.dt = s.simulation.time_step
+        self.x = step_positions(s)  # where the catenary's trial ahead is made
         self.timeout = timeout_s
         self.token = run_token
         self.req = {r: node.create_publisher(Float64MultiArray, topic(r, "request"), STEP_QOS)
                     for r in ROLES}
         self.seq = dict.fromkeys(ROLES, 0)
         self.replies = dict.fromkeys(ROLES)
+        self.label = dict.fromkeys(ROLES)
         self.ready = dict.fromkeys(ROLES)
         self.inbox = nc.Inbox(node, [
             node.create_subscription(Float64MultiArray, topic(r, "reply"),
@@ -64,9 +75,15 @@ class RosTransport:
         self.commits = 0  # committed steps
         self.exchanges = 0  # round trips (parallel requests count once)
         self.exchange_s = 0.0  # wall time spent in them
+        self.publish_s = 0.0  # wall time building and publishing the requests
+        # each partner's compute_s, peer_wait_s and publish_s, from its goodbye
+        self.partner_times = dict.fromkeys(ROLES)
         self._next_head = None
+        self._next_trial = None  # (status, inputs, outputs, error) of the trial ahead
+        self.trials_ahead = dict.fromkeys(("used", "not_made", "asked"), 0)
         self._newton = (0, 0, 0)  # the catenary's trials, Newton iterations, local ones
         self.lost = set()  # partners that went silent
+        self.saw = None  # what the partners saw, once stopped
         self._wait_ready(startup_timeout_s)
 
     # --- protocol ------------------------------------------------------------------------
@@ -97,9 +114,14 @@ class RosTransport:
     def _send(self, role, step, kind, payload=()) -> None:
         self.seq[role] += 1
         self.replies[role] = None
+        t0 = time.perf_counter()
         self.req[role].publish(message(self.seq[role], step, kind, payload))
+        self.publish_s += time.perf_counter() - t0
 
-    def _receive(self, roles, step, kind, limit=None, skip_older=False) -> dict:
+    def _receive(self, roles, step, kind, limit=None, skip_older=False, count=True) -> dict:
+        """The payloads of the replies of ``roles`` to their pending requests; the error text
+        a reply may carry beside its payload goes to ``self.label``. ``count``: this ends an
+        exchange (a reply awaited as part of a larger one does not)."""
         limit = self.timeout if limit is None else limit
         t0 = time.monotonic()
         out = {}
@@ -122,7 +144,7 @@ class RosTransport:
                     raise self.PartnerLost(
                         f"the {r} node answered {KIND_NAMES.get(rkind, rkind)} of step "
                         f"{rstep} to {KIND_NAMES[kind]} of step {step}")
-                out[r] = payload
+                out[r], self.label[r] = payload, error
             if len(out) == len(roles):
                 break
             waited = time.monotonic() - t0
@@ -134,7 +156,8 @@ class RosTransport:
                     f"{KIND_NAMES[kind]} of step {step} (t = {step * self.dt:.4f} s) within "
                     f"{limit:g} s")
             self.inbox.wait(min(0.05, max(limit - waited, 0.0)))
-        self.exchanges += 1
+        if count:
+            self.exchanges += 1
         self.exchange_s += time.monotonic() - t0
         return out
 
@@ -178,52 +201,112 @@ class RosTransport:
         return self.head_offset + float(z0), float(c)
 
     def catenary_trial(self, t_next, contact_force, x_contact):
-        z, c = self._exchange("catenary", self._step(t_next), TRIAL,
-                              (t_next, contact_force, x_contact))
+        z, c, *counts = self._exchange("catenary", self._step(t_next), TRIAL,
+                                       (t_next, contact_force, x_contact))
+        self._newton = tuple(int(n) for n in counts)
         return float(z), float(c)
 
     def catenary_trial_impedance(self, t_next, x_contact, z_head0, c_head, stiffness):
-        z, c, fc = self._exchange("catenary", self._step(t_next), IMPEDANCE,
-                                  (t_next, x_contact, z_head0, c_head, stiffness))
+        inputs = (t_next, x_contact, z_head0, c_head, stiffness)
+        ahead, self._next_trial = self._next_trial, None
+        if ahead is not None:
+            status, made_with, out, error = ahead
+            if status == TRIAL_FAILED:
+                self._raise_partner_error("catenary", error)
+            if status == TRIAL_MADE:
+                if made_with != inputs:  # the catenary's state now differs from in-process
+                    raise self.PartnerLost(
+                        f"the catenary node made the trial of step {self._step(t_next)} with "
+                        f"{made_with}, the coupling asks for {inputs}: a message was lost "
+                        "or reordered")
+                self.trials_ahead["used"] += 1
+                return out
+            self.trials_ahead["not_made"] += 1
+        self.trials_ahead["asked"] += 1
+        z, c, fc, *counts = self._exchange("catenary", self._step(t_next), IMPEDANCE, inputs)
+        self._newton = tuple(int(n) for n in counts)
         return float(z), float(c), float(fc)
 
     def commit(self, t_next: float, contact_force: float, geometry: bool):
         k = self._step(t_next)
         self.commits += 1
         t_after = (k + 1) * self.dt  # exactly as the loop computes the next step's time
-        self._send("catenary", k, COMMIT, (1.0 if geometry else 0.0,))
         self._send("vehicle_track", k, COMMIT, (t_next, contact_force, t_after))
-        out = self._receive(ROLES, k, COMMIT)
-        cat = out["catenary"]
         n = self.n_supports
+        if k + 1 < self.x.size:  # the catenary makes the next step's trial right away
+            self._send("catenary", k, COMMIT_NEXT,
+                       (1.0 if geometry else 0.0, t_after, self.x[k + 1], self.head_offset,
+                        self.s.contact.stiffness, self.seq["vehicle_track"]))
+            # the vehicle first: the catenary's reply waits for it, so a silent vehicle is
+            # named alone
+            veh = self._receive(("vehicle_track",), k, COMMIT, count=False)["vehicle_track"]
+            cat = self._receive(("catenary",), k, COMMIT_NEXT)["catenary"]
+            error = self.label["catenary"]
+            trial = cat[n + 3:n + 3 + len(NEXT_TRIAL_FIELDS)]
+            self._next_trial = (int(trial[0]), tuple(float(v) for v in trial[1:6]),
+                                tuple(float(v) for v in trial[6:9]), error)
+            nodes_at = n + 3 + len(NEXT_TRIAL_FIELDS)
+        else:
+            self._send("catenary", k, COMMIT, (1.0 if geometry else 0.0,))
+            out = self._receive(ROLES, k, COMMIT)
+            cat, veh = out["catenary"], out["vehicle_track"]
+            nodes_at = n + 3
         uplift = cat[:n].copy()
         self._newton = (int(cat[n]), int(cat[n + 1]), int(cat[n + 2]))
-        nodes = cat[n + 3:].reshape(-1, 3).copy() if geometry else None
-        veh = out["vehicle_track"]
-        self._next_head = (t_after, veh[0], veh[1])
+        nodes = cat[nodes_at:].reshape(-1, 3).copy() if geometry else None
+        self._next_head = (t_after, *head_response_of(veh))
         if self.clock.get_subscription_count():  # a publish costs ~0.2 ms: only if heard
             self.clock.publish(_clock(t_next))
         return uplift, (unflatten(veh[2:]) if veh.size > 2 else None), nodes
 
     def newton_counts(self) -> tuple[int, int, int]:
-        """(catenary trials, their Newton iterations, those on the window) up to the last
-        commit."""
+        """(catenary trials, their Newton iterations, those on the window) as of the last
+        reply: a trial made ahead is counted from the commit after it, as the in-process run
+        counts it only once the coupling step has asked for it."""
         return self._newton
 
     def stop(self) -> dict:
         """Tell both partners the run is over; what they saw (None where they did not answer
-        within ``STOP_WAIT_S``). Raises nothing: the run's own outcome matters more."""
-        saw = dict.fromkeys(ROLES)
+        within ``STOP_WAIT_S``). Raises nothing: the run's own outcome matters more. Once
+        only: later calls give the first one's answer."""
+        if self.saw is not None:
+            return self.saw
+        self.saw = saw = dict.fromkeys(ROLES)
         for r in ROLES:
             if r in self.lost:
                 continue
             try:
                 self._send(r, 0, STOP)
-                saw[r] = int(self._receive((r,), 0, STOP, limit=STOP_WAIT_S,
-                                           skip_older=True)[r][0])
+                seen, *times = self._receive((r,), 0, STOP, limit=STOP_WAIT_S,
+                                             skip_older=True)[r]
+                saw[r] = int(seen)
+                self.partner_times[r] = dict(zip(("compute_s", "peer_wait_s", "publish_s"),
+                                                 times))
             except self.PartnerLost:
                 saw[r] = None
         return saw
+
+
+class _Goodbye:
+    """Observer, first of the run's: stops the partners as soon as the loop has ended, before
+    the outputs are written (a partner hears nothing meanwhile, and writing the outputs of a
+    run interrupted early took longer than a short --partner-timeout on loaded cores: the
+    partners took the coupler for gone and left without a goodbye)."""
+
+    def __init__(self, link: RosTransport):
+        self.link = link
+
+    def wants_geometry(self, k: int) -> bool:
+        return False
+
+    def begin(self, scenario, line) -> None:
+        pass
+
+    def step(self, sample, nodes) -> None:
+        pass
+
+    def end(self, result) -> None:
+        self.link.stop()
 
 
 def _clock(t: float) -> Clock:
@@ -255,7 +338,7 @@ def main(argv: list[str] | None = None) -> int:
             out_param = node.get_parameter("out").value
             out = Path(out_param) if out_param else Path("recordings") / s.name
             out.mkdir(parents=True, exist_ok=True)
-            observers = _observers(run_args, out, s)
+            observers = _observers(node, run_args, out, s)
         except (ScenarioError, UsageError) as e:
             nc.error("coupler", str(e))
             return nc.EXIT_USAGE
@@ -271,7 +354,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             status = run_and_report(s, out, p["overrides"],
                                     quiet=node.get_parameter("quiet").value, link=link,
-                                    observers=observers,
+                                    observers=[_Goodbye(link), *observers],
                                     banner="  graph            catenary, vehicle_track and "
                                            "coupler nodes over ROS 2 topics")
         except (ScenarioError, UsageError) as e:  # e.g. a recording that cannot be opened
@@ -293,10 +376,9 @@ def main(argv: list[str] | None = None) -> int:
         nc.shutdown(node, executor)
 
 
-def _observers(run_args: list[str], out: Path, s) -> list:
-    """The recording and viewer observers from ``railcat run`` options, if any."""
-    if not run_args:
-        return []
+def _observers(node, run_args: list[str], out: Path, s) -> list:
+    """The recording and viewer observers from ``railcat run`` options, if any, and the live
+    line topics (at the options' geometry rate)."""
     import argparse
     from ..cli import UsageError
     from .. import live
@@ -307,15 +389,21 @@ def _observers(run_args: list[str], out: Path, s) -> list:
     except SystemExit:
         raise UsageError(f"parameter 'run_args': {run_args!r}: not valid railcat run "
                          "recording/viewer options") from None
-    return live.observers_from_args(args, out, s)
+    return [*live.observers_from_args(args, out, s),
+            LineTopics(node, s.simulation.time_step, args.geometry_hz)]
 
 
 def _write_graph_info(out: Path, link: RosTransport, saw: dict) -> None:
     """graph.json beside stats.json: the exchanges, their cost and the partners' counts."""
     doc = dict(steps=link.commits, exchanges=link.exchanges,
+               catenary_trials_ahead=link.trials_ahead,
                exchanges_per_step=link.exchanges / max(link.commits, 1),
                exchange_wall_s=link.exchange_s,
                ms_per_exchange=1e3 * link.exchange_s / max(link.exchanges, 1),
+               coupler_publish_s=link.publish_s,
+               # wall time each partner spent answering (its subsystem's calls; of it, waiting
+               # for a peer's reply) and publishing
+               partner_times=link.partner_times,
                requests_sent={r: link.seq[r] for r in ROLES},
                requests_seen_by_partner=saw)
     (out / "graph.json").write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
