@@ -8,13 +8,10 @@ import json
 import os
 import re
 import shutil
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from contact_coupler.recording import mcap_file
@@ -125,39 +122,6 @@ def test_rerun_verifies_the_saved_rrd(run):
     r = subprocess.run([venv_tool("rerun"), "rrd", "verify", str(run["rrd"])],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr + r.stdout
-
-
-def test_ctrl_c_mid_run_leaves_a_readable_recording(tmp_path):
-    from rosbags.highlevel import AnyReader
-
-    bag = tmp_path / "bag"
-    # a finer time step: long enough a run (~13000 steps, several seconds) to be interrupted
-    # in the middle
-    dt = 1.0e-4
-    total = int(np.floor(90.0 / (250.0 / 3.6 * dt) + 1e-9))  # the short line's 90 m
-    p = subprocess.Popen([venv_tool("railcat"), "run", str(SHORT_LINE), "--out", str(tmp_path),
-                          "--set", f"simulation.time_step={dt}", "--record", str(bag),
-                          "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 120
-    while not list(bag.glob("*.mcap")) and time.monotonic() < deadline and p.poll() is None:
-        time.sleep(0.05)
-    time.sleep(1.0)
-    assert p.poll() is None, "the run ended before it could be interrupted"
-    p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=120)
-    assert p.returncode == 130, err
-    steps = json.loads((tmp_path / "stats.json").read_text())["run"]["steps"]
-    assert 0 < steps < total
-    counts = {}
-    with AnyReader([bag]) as reader:
-        for con, _, raw in reader.messages():
-            counts[con.topic] = counts.get(con.topic, 0) + 1
-            if con.topic == "/railcat/statistics":
-                failure = json.loads(reader.deserialize(raw, con.msgtype).data)["failure"]
-    assert failure.startswith("interrupted")
-    assert counts["/contact/force"] == steps + 1
-    stride = round(1.0 / (50.0 * dt))  # geometry at 50 Hz
-    assert counts["/catenary/contact_wire/points"] == steps // stride + 1
 
 
 @pytest.mark.parametrize("args, message", [

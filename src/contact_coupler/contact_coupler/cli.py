@@ -21,9 +21,10 @@ dotted key with a value read by ``yaml.safe_load``) and writes to DIR (default
   shaded, Fm and Fm +- 3 sigma drawn over it;
 - ``scenario.yaml``: the scenario text as loaded, the overrides in its comment header.
 
-A run that stops early (divergence, Ctrl-C) still writes everything computed until then.
-Exit status: 0 done; 1 the run stopped early (or its outputs could not be written); 2 a bad
-command line or scenario; 130 interrupted.
+A run that stops early (divergence, Ctrl-C, SIGTERM) still writes everything computed until then.
+Every command treats SIGTERM as Ctrl-C (``interrupts``). Exit status: 0 done; 1 the run stopped
+early (or its outputs could not be written); 2 a bad command line or scenario; 130 interrupted
+(SIGINT or SIGTERM).
 """
 
 from __future__ import annotations
@@ -47,6 +48,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from . import interrupts
 from .scenario import ScenarioError, list_scenarios, load_scenario
 from .live import add_run_arguments, observers_from_args, written_paths
 from .replay import add_replay_arguments
@@ -92,7 +94,8 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as e:  # argparse has printed the usage message or --help / --version
         return e.code if isinstance(e.code, int) else EXIT_USAGE
     try:
-        return args.handler(args, extra)
+        with interrupts.stop_on_signals():
+            return args.handler(args, extra)
     except (ScenarioError, UsageError) as e:
         _error(str(e))
         return EXIT_USAGE

@@ -34,10 +34,10 @@ All topics are offered as reliable, volatile, keep-last 10 (what ``railcat repla
 Speed: every message of a topic has the same layout, so each is serialized once by ``rosbags``
 into a template; a step only patches the stamp and copies the numpy array into it.
 
-Robustness: ``end()`` closes the file after a divergence or Ctrl-C (``simulation.run`` calls it);
-if the process is torn down without ``end()``, an ``atexit`` hook closes it. A Ctrl-C that
-arrives while a message is being written is held until the write is done, so the file is never
-left with half a record.
+Robustness: ``end()`` closes the file after a divergence, Ctrl-C or SIGTERM (``simulation.run``
+calls it); if the process is torn down without ``end()``, an ``atexit`` hook closes it.
+``simulation.run`` holds an interrupt back while an observer writes (``interrupts.held``), so
+the file is never left with half a record.
 """
 
 from __future__ import annotations
@@ -46,9 +46,7 @@ import atexit
 import json
 import math
 import shutil
-import signal
 import struct
-import threading
 from pathlib import Path
 
 import numpy as np
@@ -241,9 +239,6 @@ class McapRecorder:
         self.scenario_text = scenario_text
         self.writer = None
         self.last_ns = 0
-        self._writing = False
-        self._held = False
-        self._previous_sigint = None
         _prepare_target(self.path)
 
     # -- observer ---------------------------------------------------------------------------
@@ -262,7 +257,6 @@ class McapRecorder:
         except Exception as e:  # noqa: BLE001 - rosbags raises its own errors or OSError
             raise RecordingError(f"{self.path}: cannot open the recording: {e}") from None
         self.writer = w
-        self._hold_sigint()
         atexit.register(self.close)
         qos = _qos()
 
@@ -332,49 +326,14 @@ class McapRecorder:
     def close(self) -> None:
         """Close the recording (idempotent); after this the directory is complete."""
         w, self.writer = self.writer, None
-        try:
-            if w is not None:
-                self._writing = True
-                try:
-                    w.close()
-                finally:
-                    self._writing = False
-        finally:
-            self._release_sigint()
-            atexit.unregister(self.close)
+        atexit.unregister(self.close)
+        if w is not None:
+            w.close()
 
     def _write(self, messages) -> None:
-        self._writing = True
-        try:
-            write = self.writer.write
-            for c, t_ns, data in messages:
-                write(c, t_ns, data)
-        finally:
-            self._writing = False
-        if self._held:
-            self._held = False
-            raise KeyboardInterrupt
-
-    def _hold_sigint(self) -> None:
-        # Only the main thread may set handlers (the graph's coupler node may run elsewhere).
-        if threading.current_thread() is not threading.main_thread():
-            return
-        previous = signal.getsignal(signal.SIGINT)
-
-        def handler(signum, frame):
-            if self._writing:
-                self._held = True
-            elif callable(previous):
-                previous(signum, frame)
-            else:
-                raise KeyboardInterrupt
-        self._previous_sigint = previous
-        signal.signal(signal.SIGINT, handler)
-
-    def _release_sigint(self) -> None:
-        previous, self._previous_sigint = self._previous_sigint, None
-        if previous is not None and threading.current_thread() is threading.main_thread():
-            signal.signal(signal.SIGINT, previous)
+        write = self.writer.write
+        for c, t_ns, data in messages:
+            write(c, t_ns, data)
 
 
 def _prepare_target(path: Path) -> None:

@@ -20,6 +20,10 @@ With ``--rerun`` the wire point clouds and the scalar topics are shown as a live
 them (``viewer``): the first geometry frame (t = 0) is the reference of the display-only
 vertical exaggeration; ``--rerun save`` writes ``RECORDING.rrd`` beside the recording unless
 ``--out`` names the file.
+
+Ctrl-C or SIGTERM stops the replay after the message being sent: the sinks are closed whole (the
+``.rrd`` holds every message up to there), the line ``replay: interrupted after N of the
+messages, at t = T s`` says how far it went, and the exit status is 130.
 """
 
 from __future__ import annotations
@@ -32,10 +36,11 @@ from pathlib import Path
 
 import numpy as np
 
+from . import interrupts
 from .live import add_viewer_arguments
 from .recording import CLOCK_TOPIC, SUPPORT_TOPIC, RecordingError, mcap_file
 
-EXIT_OK, EXIT_USAGE = 0, 2
+EXIT_OK, EXIT_USAGE, EXIT_INTERRUPTED = 0, 2, 130
 
 
 def add_replay_arguments(p: argparse.ArgumentParser) -> None:
@@ -98,22 +103,37 @@ def _cmd_replay(args: argparse.Namespace, extra: list[str]) -> int:
         raise RecordingError(f"--depth {args.depth}: expected at least 1")
     topics = topics_of(args.recording)
     sinks = []
+    played = Played()
     try:
         if args.rerun:
             sinks.append(RerunSink(args, topics))
         if not args.no_ros:
             sinks.append(RosSink(topics, args.depth, args.wait_subscribers, args.wait_timeout))
-        n = play(read_messages(args.recording), args.rate, sinks)
+        play(read_messages(args.recording), args.rate, sinks, played)
+    except KeyboardInterrupt:
+        played.interrupted = True
     finally:
-        for sink in reversed(sinks):
-            sink.close()
-    print(f"replayed {n} messages on {len(topics)} topics from {args.recording}", flush=True)
+        with interrupts.held():  # closed whole, also on a second interrupt
+            for sink in reversed(sinks):
+                sink.close()
+    if played.interrupted:
+        print(f"replay: interrupted after {played.n} of the messages, at t = "
+              f"{played.t_ns * 1e-9:.4f} s", file=sys.stderr, flush=True)
+        return EXIT_INTERRUPTED
+    print(f"replayed {played.n} messages on {len(topics)} topics from {args.recording}",
+          flush=True)
     return EXIT_OK
 
 
-def play(messages, rate: float, sinks) -> int:
-    """Hand each message to every sink at its time scaled by ``1/rate``; the count."""
-    n = 0
+class Played:
+    """How far a replay went: messages handed to every sink, the log time of the last."""
+
+    def __init__(self) -> None:
+        self.n, self.t_ns, self.interrupted = 0, 0, False
+
+
+def play(messages, rate: float, sinks, played: Played) -> None:
+    """Hand each message to every sink at its time scaled by ``1/rate``; count in ``played``."""
     t0 = wall0 = None
     for topic, msgtype, t_ns, data in messages:
         if rate > 0:
@@ -122,10 +142,10 @@ def play(messages, rate: float, sinks) -> int:
             wait = wall0 + (t_ns - t0) * 1e-9 / rate - time.perf_counter()
             if wait > 0:
                 time.sleep(wait)
-        for sink in sinks:
-            sink.send(topic, msgtype, t_ns, data)
-        n += 1
-    return n
+        with interrupts.held():  # every sink gets the message, or none does
+            for sink in sinks:
+                sink.send(topic, msgtype, t_ns, data)
+            played.n, played.t_ns = played.n + 1, t_ns
 
 
 class RosSink:
@@ -138,12 +158,15 @@ class RosSink:
         try:
             import rclpy
             from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+            from rclpy.signals import SignalHandlerOptions
         except ImportError as e:
             raise RecordingError(f"cannot publish on ROS 2: rclpy is not available ({e}); "
                                  "use --no-ros --rerun ...") from None
         self.rclpy = rclpy
         self.context = rclpy.Context()
-        rclpy.init(context=self.context)
+        # rclpy's own handlers would shut the context down under the publishers on SIGINT or
+        # SIGTERM; the replay stops through KeyboardInterrupt instead and closes in order
+        rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node("railcat_replay", context=self.context)
         qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                          reliability=ReliabilityPolicy.RELIABLE,

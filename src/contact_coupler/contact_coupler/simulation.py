@@ -12,10 +12,8 @@ module docstring of scenario.py has the measurement).
 from __future__ import annotations
 
 import resource
-import signal
-import threading
 import time
-from contextlib import contextmanager, nullcontext
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -24,6 +22,7 @@ from catenary_sim.core.cable import CableConvergenceError
 from catenary_sim.core.model import CatenaryDivergence
 
 from .core.coupling import CouplingDivergence, CouplingSettings, couple_step
+from . import interrupts
 from .core.stats import contact_statistics
 from .ends import CatenaryEnd, VehicleEnd
 from .observe import LineLayout, Sample
@@ -35,7 +34,6 @@ class PartnerLost(RuntimeError):
 
 SPEED_RATIO_WARNING = 0.7  # v/c above which the line's dynamic amplification grows sharply
 RUNAWAY_FORCE_N = 1.0e4  # a contact force this large means the solution has run away
-HELD_SIGNALS = {signal.SIGINT, signal.SIGTERM}  # while a step is handed to the observers
 
 
 @dataclass(frozen=True)
@@ -138,8 +136,13 @@ def run(s: Scenario, progress=None, observers=(), link=None) -> RunResult:
     (see ``observe.Observer``) sees the line, every committed step and the result. ``link``
     reaches the subsystems (default: in-process; the graph's coupler passes its own).
 
-    A divergence, a lost partner or Ctrl-C does not raise: the result holds everything
-    computed until then and ``failure`` says when and why the run stopped."""
+    A divergence, a lost partner, Ctrl-C or SIGTERM (``interrupts``) does not raise: the result
+    holds everything computed until then and ``failure`` says when and why the run stopped."""
+    with interrupts.stop_on_signals():
+        return _run(s, progress, observers, link)
+
+
+def _run(s: Scenario, progress, observers, link) -> RunResult:
     warnings = []
     ratio = speed_ratio(s)
     if ratio > SPEED_RATIO_WARNING:
@@ -172,10 +175,11 @@ def run(s: Scenario, progress=None, observers=(), link=None) -> RunResult:
     failure = unexpected = None
     done = 0
     observers = list(observers)
-    for o in observers:
-        o.begin(s, init.layout)
-    if observers:
-        _notify(observers, 0, t, x, fc, zh, zw, it, sup, veh, init.layout.nodes0)
+    with interrupts.held():  # no observer is left with half a message written
+        for o in observers:
+            o.begin(s, init.layout)
+        if observers:
+            _notify(observers, 0, t, x, fc, zh, zw, it, sup, veh, init.layout.nodes0)
     step0 = time.perf_counter()
     try:
         for k in range(1, n + 1):
@@ -195,10 +199,9 @@ def run(s: Scenario, progress=None, observers=(), link=None) -> RunResult:
                 raise CouplingDivergence(
                     f"t = {r.t:.4f} s, x = {r.x:.2f} m: contact force {r.contact_force:.3g} N "
                     f"exceeds {RUNAWAY_FORCE_N:g} N; the solution has run away")
-            # a step counts as done once every observer has it: Ctrl-C is held back meanwhile,
-            # so that no observer misses a step that the outputs contain (two system calls a
-            # step, and only with observers)
-            with _signals_held() if observers else nullcontext():
+            # a step counts as done once every observer has it: an interrupt is held back
+            # meanwhile, so that no observer misses a step that the outputs contain
+            with interrupts.held() if observers else nullcontext():
                 done = k
                 if observers:
                     _notify(observers, k, t, x, fc, zh, zw, it, sup, veh, nodes)
@@ -240,24 +243,13 @@ def run(s: Scenario, progress=None, observers=(), link=None) -> RunResult:
     result = RunResult(s, t[:m], x[:m], fc[:m], zh[:m], zw[:m], it[:m], res[:m], sup[:m],
                        support_x, None if veh is None else {k: a[:m] for k, a in veh.items()},
                        stats, run_info, warnings, failure)
-    for o in observers:
-        o.end(result)
+    # the observers close their files whole; an interrupt meanwhile is raised once they have
+    with interrupts.held():
+        for o in observers:
+            o.end(result)
     if unexpected is not None:
         raise unexpected
     return result
-
-
-@contextmanager
-def _signals_held():
-    """Hold SIGINT and SIGTERM back (they are delivered on leaving) in the main thread."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    held = signal.pthread_sigmask(signal.SIG_BLOCK, HELD_SIGNALS)
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, held)
 
 
 def _notify(observers, k, t, x, fc, zh, zw, it, sup, veh, nodes) -> None:

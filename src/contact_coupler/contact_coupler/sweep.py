@@ -31,6 +31,13 @@ whose ``point.json`` and ``stats.json`` already hold the same parameters is not 
 (resume). A point that diverges or raises is reported in the table and the summary line; the
 other points still run.
 
+Ctrl-C or SIGTERM (``interrupts``) to the sweep stops it: the workers are told once (they run in
+sessions of their own, so that a terminal's Ctrl-C reaches the parent only); each running point
+stops as an interrupted ``railcat run`` does, writing what it computed, with ``status:
+interrupted``; points not started are not run (``missing`` in the table). The table and the
+summary are written as usual, then the command exits as interrupted; a rerun resumes with the
+interrupted and missing points.
+
 Backends: ``local``, a process pool (spawn context: a fresh interpreter, so the BLAS thread
 limit below holds before numpy loads); ``dask``, a ``dask.distributed`` client on a
 ``LocalCluster`` of single-threaded worker processes, or on the scheduler at ``--scheduler``
@@ -53,13 +60,16 @@ import csv
 import itertools
 import json
 import re
+import signal
 import sys
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
 
+from . import interrupts
 from .scenario import ScenarioError, load_scenario
 
 POINTS_DIR, POINT_FILE, RESULTS_FILE = "points", "point.json", "results.csv"
@@ -264,12 +274,19 @@ def run_point(point: Point, folder: str) -> dict:
     try:
         result = run(load_scenario(point.base, point.overrides))
         _write_outputs(out, result, _override_items(point.overrides))
-        status, message = ("ok" if result.failure is None else "failed"), result.failure or ""
+        status, message = _status(result.failure), result.failure or ""
     except Exception as e:  # noqa: BLE001 -- one point's error must not stop the sweep
         status, message = "error", f"{type(e).__name__}: {e}"
         (out / "stats.json").unlink(missing_ok=True)
     return _record(point, folder, status, message, time.perf_counter() - wall0,
                    time.process_time() - cpu0)
+
+
+def _status(failure: str | None) -> str:
+    if failure is None:
+        return "ok"
+    # an interrupted point is not done: a rerun of the sweep runs it again (see _done)
+    return "interrupted" if failure.startswith("interrupted") else "failed"
 
 
 def _record(point: Point, folder: str, status: str, message: str, wall: float,
@@ -287,8 +304,43 @@ def _record(point: Point, folder: str, status: str, message: str, wall: float,
     return record
 
 
+_stop = None  # in a local worker: the sweep's stop event (set when the sweep is interrupted)
+
+
+def _worker_start(stop) -> None:
+    """Initialise a local worker: its own session, interrupts only while it runs a point."""
+    global _stop
+    _stop = stop
+    # a terminal's Ctrl-C goes to the foreground process group: keep the workers out of it,
+    # so that each is interrupted once, by the parent, and never while it waits for a point
+    # (an interrupt there would kill the worker and break the pool with the results in it)
+    os.setsid()
+    for sig in interrupts.SIGNALS:
+        signal.signal(sig, signal.SIG_IGN)
+
+    def watch() -> None:
+        stop.wait()
+        os.kill(os.getpid(), signal.SIGTERM)
+    threading.Thread(target=watch, name="railcat-sweep-stop", daemon=True).start()
+
+
 def _run_task(task: tuple[Point, str]) -> dict:
-    return run_point(*task)
+    if _stop is None:  # a Dask worker: Dask stops it
+        return run_point(*task)
+    # the handlers first, then the check: a stop that comes after the check is a signal
+    with interrupts.stop_on_signals():
+        if _stop.is_set():
+            return _not_run(task[0])
+        try:
+            return run_point(*task)
+        except KeyboardInterrupt:  # outside the run itself (loading, writing its outputs)
+            return _record(*task, "interrupted", "interrupted before its outputs were "
+                           "written", 0.0)
+
+
+def _not_run(point: Point) -> dict:
+    return dict(id=point.id, status="missing", message="not run: the sweep was interrupted",
+                wall_s=0.0)
 
 
 # --- the sweep ---------------------------------------------------------------------------
@@ -325,13 +377,21 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int = 1, backend: str =
     tasks = [(p, str(out / POINTS_DIR / p.folder)) for p in todo]
     bar = _Bar(stream, len(sweep.points), len(sweep.points) - len(todo))
     wall0 = time.perf_counter()
+    interrupted = False
     if tasks:
         runner = _run_dask if backend == "dask" else _run_local
-        runner(tasks, workers, scheduler, bar)
-    rows = collect(sweep, out)
-    write_table(rows, sweep.axes, out / RESULTS_FILE)
-    bar.finish(rows, len(sweep.points) - len(todo), time.perf_counter() - wall0,
-               out / RESULTS_FILE)
+        try:
+            runner(tasks, workers, scheduler, bar)
+        except KeyboardInterrupt:
+            interrupted = True
+    # the table of what was done, also when interrupted (a further interrupt waits for it)
+    with interrupts.held():
+        rows = collect(sweep, out)
+        write_table(rows, sweep.axes, out / RESULTS_FILE)
+        bar.finish(rows, len(sweep.points) - len(todo), time.perf_counter() - wall0,
+                   out / RESULTS_FILE, interrupted)
+    if interrupted:
+        raise KeyboardInterrupt
     return rows
 
 
@@ -343,19 +403,34 @@ def _run_local(tasks, workers, scheduler, bar) -> None:
     # spawn: a fresh interpreter per worker, so the BLAS limit is in place before numpy loads
     # and no state of the parent (open files, threads) is copied into the workers
     context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=context) as pool:
-        futures = {pool.submit(_run_task, t): t for t in tasks}
+    stop = context.Event()
+
+    def outcome(future) -> dict:
         try:
+            return future.result()
+        except BrokenProcessPool as e:
+            # a worker died (killed, out of memory, crashed in native code): the points not
+            # finished are reported as errors (a rerun resumes them), the finished ones stand
+            return _record(*futures[future], "error", f"the worker process died ({e})", 0.0)
+
+    futures = {}
+    with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=context,
+                             initializer=_worker_start, initargs=(stop,)) as pool:
+        try:
+            for t in tasks:
+                futures[pool.submit(_run_task, t)] = t
             for future in as_completed(futures):
-                try:
-                    record = future.result()
-                except BrokenProcessPool as e:
-                    # a worker died (killed, out of memory, crashed in native code): the
-                    # points not finished are reported as errors (a rerun resumes them),
-                    # the finished ones stand
-                    record = _record(*futures[future], "error",
-                                     f"the worker process died ({e})", 0.0)
-                bar.step(record)
+                bar.step(outcome(future))
+        except KeyboardInterrupt:
+            # stop the workers once and wait for the points they were running to write what
+            # they computed; a second interrupt waits too, so that no worker is left behind
+            with interrupts.held():
+                for f in futures:
+                    f.cancel()
+                stop.set()
+                for future in as_completed([f for f in futures if not f.cancelled()]):
+                    bar.step(outcome(future))
+            raise
         except BaseException:
             for f in futures:
                 f.cancel()
@@ -378,9 +453,12 @@ def _run_dask(tasks, workers, scheduler, bar) -> None:
         for future in as_completed(futures):
             bar.step(future.result())
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        # an interrupt stops the running points without their outputs (the table says
+        # missing); closing is held, so that no worker outlives the sweep
+        with interrupts.held():
+            client.close()
+            if cluster is not None:
+                cluster.close()
 
 
 def collect(sweep: Sweep, out: str | Path) -> list[dict]:
@@ -472,14 +550,18 @@ class _Bar:
         self.stream.flush()
         self.shown = len(line)
 
-    def finish(self, rows: list[dict], skipped: int, wall: float, table: Path) -> None:
+    def finish(self, rows: list[dict], skipped: int, wall: float, table: Path,
+               interrupted: bool = False) -> None:
         if self.live:
             self.stream.write("\r" + " " * self.shown + "\r")
         bad = [r for r in rows if r["status"] != "ok"]
-        text = (f"sweep: {len(rows)} points, {len(rows) - skipped} run, {skipped} already "
+        ran = sum(r["status"] != "missing" for r in rows) - skipped
+        text = (f"sweep: {len(rows)} points, {ran} run, {skipped} already "
                 f"done, {len(bad)} not ok, in {wall:.1f} s; table {table}\n")
         for r in bad:
             text += f"sweep: point {r['point']}: {r['status']}: {r['message']}\n"
+        if interrupted:
+            text += "sweep: interrupted; run it again to resume\n"
         self.stream.write(text)
         self.stream.flush()
 

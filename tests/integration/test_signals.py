@@ -1,0 +1,292 @@
+"""Ctrl-C and SIGTERM stop every command that writes, leaving readable outputs up to the stop.
+
+Each test starts a ``railcat`` command as a subprocess, waits until it has written part of its
+work (a file that grows or appears: never a fixed sleep), sends one signal and checks the exit
+status (130, as for Ctrl-C), that nothing is left running, and that the outputs are readable and
+complete up to the stop: the recording holds exactly the steps that stats.json counts, the
+sweep's table lists every point, the replayed .rrd every sample replayed.
+"""
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))  # importlib mode: the shared run's module
+from test_recording import SHORT_LINE, recorded_run, venv_tool  # noqa: E402
+
+from contact_coupler.recording import mcap_file  # noqa: E402
+
+TIMEOUT_S = 180
+
+
+def start(*args, env=None) -> subprocess.Popen:
+    # a session of its own, as a command in a terminal: its process group can be signalled
+    return subprocess.Popen([venv_tool("railcat"), *map(str, args)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=env, start_new_session=True)
+
+
+def wait_until(p: subprocess.Popen, ready, what: str) -> None:
+    deadline = time.monotonic() + TIMEOUT_S
+    while not ready():
+        assert p.poll() is None, f"the command ended before {what}: {p.communicate()[1]}"
+        assert time.monotonic() < deadline, f"no {what} after {TIMEOUT_S} s"
+        time.sleep(0.05)
+
+
+def stop(p: subprocess.Popen, sig=signal.SIGTERM, group: bool = False) -> tuple[str, list[int]]:
+    """Send ``sig`` to the command alone (``kill PID``) or to its whole process group (a
+    terminal's Ctrl-C); its stderr and the pids of the children it had."""
+    children = _children(p.pid)
+    if group:
+        os.killpg(p.pid, sig)
+    else:
+        p.send_signal(sig)
+    try:
+        _, err = p.communicate(timeout=TIMEOUT_S)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 130, err
+    assert "Traceback" not in err, err
+    return err, children
+
+
+def _children(pid: int) -> list[int]:
+    pids = []
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        pids += [int(c) for c in (task / "children").read_text().split()]
+    return pids
+
+
+def assert_gone(pids: list[int]) -> None:
+    """None of ``pids`` runs any more (a zombie not yet reaped counts as gone)."""
+    deadline = time.monotonic() + 10
+    alive = pids
+    while alive and time.monotonic() < deadline:
+        alive = [p for p in alive if _running(p)]
+        time.sleep(0.05)
+    assert not alive, f"left running: {alive}"
+
+
+def _running(pid: int) -> bool:
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except FileNotFoundError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] != "Z"
+
+
+def steps_of(out: Path) -> int:
+    return json.loads((out / "stats.json").read_text())["run"]["steps"]
+
+
+def assert_timeseries_has(out: Path, steps: int) -> None:
+    rows = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1, ndmin=2)
+    assert rows.shape[0] == steps + 1
+
+
+def mcap_counts(bag: Path) -> tuple[dict, dict]:
+    """Messages per topic by the ``mcap`` reader (which reads the whole file, index and
+    summary, and fails on a broken record) and the statistics message."""
+    from mcap.reader import make_reader
+
+    counts, doc = {}, None
+    with open(mcap_file(bag), "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        assert summary is not None, "no summary: the file was not closed"
+        for _, channel, message in reader.iter_messages():
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            if channel.topic == "/railcat/statistics":
+                doc = json.loads(_string(message.data))
+    assert counts == {summary.channels[c].topic: n
+                      for c, n in summary.statistics.channel_message_counts.items()}
+    return counts, doc
+
+
+def _string(data: bytes) -> str:
+    from rosbags.typesys import Stores, get_typestore
+
+    return get_typestore(Stores.ROS2_JAZZY).deserialize_cdr(data, "std_msgs/msg/String").data
+
+
+def rosbags_counts(bag: Path) -> dict:
+    from rosbags.highlevel import AnyReader
+
+    counts = {}
+    with AnyReader([bag]) as reader:
+        for con, _, _ in reader.messages():
+            counts[con.topic] = counts.get(con.topic, 0) + 1
+    return counts
+
+
+def rrd_rows(rrd: Path) -> dict:
+    """Rows per entity of a .rrd, after ``rerun rrd verify`` accepted it."""
+    rerun = venv_tool("rerun")
+    verify = subprocess.run([rerun, "rrd", "verify", str(rrd)], capture_output=True, text=True,
+                            timeout=120)
+    assert verify.returncode == 0, verify.stderr + verify.stdout
+    listing = subprocess.run([rerun, "rrd", "print", str(rrd)], capture_output=True, text=True,
+                             timeout=120).stdout
+    rows = {}
+    for n, entity in re.findall(r"with (\d+) rows .* - (/\S+) - data columns", listing):
+        rows[entity] = rows.get(entity, 0) + int(n)
+    return rows
+
+
+def file_size(path: Path) -> int:
+    try:
+        return path.stat().st_size
+    except FileNotFoundError:
+        return 0
+
+
+# --- railcat run -------------------------------------------------------------------------
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_an_interrupted_run_writes_everything_up_to_the_stop(tmp_path, sig):
+    bag = tmp_path / "bag"
+    # a finer time step: ~13000 steps, several seconds, so that the signal comes mid-run
+    dt = 1.0e-4
+    total = int(np.floor(90.0 / (250.0 / 3.6 * dt) + 1e-9))  # the short line's 90 m
+    p = start("run", SHORT_LINE, "--out", tmp_path, "--set", f"simulation.time_step={dt}",
+              "--record", bag, "--rerun", "save", "--quiet")
+    # the full recording is ~10 MB: 2 MB on disk means steps were written, and more to come
+    wait_until(p, lambda: sum(file_size(f) for f in bag.glob("*.mcap")) > 2**21,
+               "2 MB of recording")
+    err, children = stop(p, sig)
+    assert_gone(children)
+    assert "interrupted by the user" in err
+    steps = steps_of(tmp_path)
+    assert 0 < steps < total
+    assert json.loads((tmp_path / "stats.json").read_text())["failure"].startswith(
+        "interrupted")
+    assert_timeseries_has(tmp_path, steps)
+    assert (tmp_path / "contact_force.png").stat().st_size > 0
+    assert (bag / "metadata.yaml").is_file()
+    counts, doc = mcap_counts(bag)
+    assert doc["failure"].startswith("interrupted") and doc["run"]["steps"] == steps
+    stride = round(1.0 / (50.0 * dt))  # geometry at 50 Hz
+    for topic in ("/contact/force", "/pantograph/head_z", "/catenary/support_uplift", "/clock"):
+        assert counts[topic] == steps + 1, topic
+    for topic in ("/catenary/contact_wire/points", "/catenary/droppers/markers"):
+        assert counts[topic] == steps // stride + 1, topic
+    assert rosbags_counts(bag) == counts
+    rows = rrd_rows(tmp_path / "short-line.rrd")
+    assert rows["/plots/contact_force"] == steps + 1
+    assert rows["/line/contact_wire"] == steps // stride + 1
+
+
+# --- railcat sweep and railcat study ------------------------------------------------------
+
+# Point 0 is short (dt 1 ms); the others are long (dt 0.1 ms, ~13000 steps). On two workers
+# point 0 ends while point 1 is well into its run: the signal comes then, so point 1 is
+# interrupted mid-run, point 2 has just started and point 3 has not.
+SWEEP = (f"base: {SHORT_LINE}\n"
+         "grid:\n  simulation.time_step: [1.0e-3, 1.0e-4, 1.0e-4, 1.0e-4]\n")
+
+
+def run_interrupted_sweep(command: list, out: Path, sweep, sig=signal.SIGTERM,
+                          group: bool = False) -> str:
+    """Start ``railcat`` with ``command``, signal it (see ``stop``) once point 0 of ``sweep``
+    (written to ``out``) is done; check the table and the points; its stderr."""
+    from contact_coupler.sweep import POINTS_DIR, _done, read_table
+
+    p = start(*command)
+    wait_until(p, lambda: (out / POINTS_DIR / "000" / "point.json").is_file(), "point 0")
+    err, children = stop(p, sig, group)
+    assert children, "no worker processes were seen"
+    assert_gone(children)
+    assert "sweep: interrupted; run it again to resume" in err
+    rows = {r["point"]: r for r in read_table(out / "results.csv")}
+    assert sorted(rows) == [0, 1, 2, 3]
+    assert rows[0]["status"] == "ok" and rows[0]["std_N"] > 0
+    assert rows[1]["status"] == "interrupted"
+    assert rows[1]["message"].startswith("interrupted by the user")
+    assert rows[2]["status"] in ("interrupted", "missing")
+    assert rows[3]["status"] == "missing"
+    folder = out / POINTS_DIR / "001"
+    steps = steps_of(folder)
+    assert 0 < steps < 12960 and rows[1]["steps"] == steps
+    assert_timeseries_has(folder, steps)
+    assert json.loads((folder / "point.json").read_text())["status"] == "interrupted"
+    # a rerun resumes: the finished point is done, the interrupted one is not
+    assert _done(sweep.points[0], out / POINTS_DIR / "000")
+    assert not _done(sweep.points[1], folder)
+    return err
+
+
+# SIGTERM to the parent alone (kill PID), or SIGINT to the whole group, workers included, as a
+# terminal's Ctrl-C: either way each running point is interrupted once and writes its outputs
+@pytest.mark.parametrize("sig, group", [(signal.SIGTERM, False), (signal.SIGINT, True)],
+                         ids=["SIGTERM", "SIGINT-to-group"])
+def test_an_interrupted_sweep_keeps_its_points_and_its_table(tmp_path, sig, group):
+    from contact_coupler.sweep import load_sweep
+
+    file = tmp_path / "sweep.yaml"
+    file.write_text("name: signals\n" + SWEEP, encoding="utf-8")
+    out = tmp_path / "out"
+    run_interrupted_sweep(["sweep", file, "--out", out, "--workers", "2"], out,
+                          load_sweep(file), sig, group)
+
+
+def test_an_interrupted_study_keeps_the_sweep_it_was_in(tmp_path):
+    study = tmp_path / "signals.yaml"
+    indented = "".join(f"    {line}\n" for line in SWEEP.splitlines())
+    study.write_text("name: signals\ntitle: t\nfigures_of_seed: none\ndescription: d\n"
+                     "shortening: none\nsweeps:\n"
+                     f"  first:\n    name: first\n{indented}"
+                     f"  second:\n    name: second\n{indented}", encoding="utf-8")
+    from contact_coupler.studies import load_study
+
+    out = tmp_path / "out"
+    err = run_interrupted_sweep(["study", study, "--out", out, "--workers", "2"], out / "first",
+                                load_study(study).sweeps["first"])
+    assert not (out / "second").exists()  # the study stopped with its first sweep
+    assert not (out / "summary.md").exists()
+    assert "railcat: interrupted" in err
+
+
+# --- railcat replay ----------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    return recorded_run(tmp_path_factory)
+
+
+def test_an_interrupted_replay_leaves_a_readable_rrd_of_what_it_sent(recorded, tmp_path):
+    from contact_coupler.replay import read_messages
+
+    rrd = tmp_path / "replayed.rrd"
+    env = dict(os.environ, ROS_DOMAIN_ID=str(30 + os.getpid() % 60),
+               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    # 1.3 s of simulation time at a quarter of its speed: ~5 s of replay, on ROS 2 and to Rerun
+    p = start("replay", recorded["bag"], "--rate", "0.25", "--rerun", "save", "--out", rrd,
+              env=env)
+    # the static scene and the first frames reach the file first; steps follow
+    wait_until(p, lambda: file_size(rrd) > 2**16, "64 KiB of .rrd")
+    err, children = stop(p)
+    assert_gone(children)
+    m = re.search(r"replay: interrupted after (\d+) of the messages, at t = ([\d.]+) s", err)
+    assert m, err
+    n = int(m.group(1))
+    messages = list(read_messages(recorded["bag"]))
+    assert 0 < n < len(messages)
+    sent = messages[:n]
+    assert float(m.group(2)) == pytest.approx(sent[-1][2] * 1e-9, abs=1e-4)
+    # every sample closed by its /clock message was shown, and every frame of wires so closed
+    # (a step's wires come before its scalars and its clock)
+    clocks = [i for i, (topic, *_) in enumerate(sent) if topic == "/clock"]
+    frames = sum(any(topic == "/catenary/droppers/points" for topic, *_ in sent[a + 1:b])
+                 for a, b in zip([-1, *clocks], clocks))
+    rows = rrd_rows(rrd)
+    assert rows["/plots/contact_force"] == len(clocks)
+    assert rows["/line/contact_wire"] == frames
