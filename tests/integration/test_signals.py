@@ -238,6 +238,24 @@ def test_an_interrupted_sweep_keeps_its_points_and_its_table(tmp_path, sig, grou
                           load_sweep(file), sig, group)
 
 
+def test_the_workers_of_a_sweep_killed_outright_write_their_point_and_exit(tmp_path):
+    from contact_coupler.sweep import PARENT_POLL_S, POINTS_DIR
+
+    file = tmp_path / "sweep.yaml"
+    file.write_text("name: signals\n" + SWEEP, encoding="utf-8")
+    out = tmp_path / "out"
+    p = start("sweep", file, "--out", out, "--workers", "2")
+    wait_until(p, lambda: (out / POINTS_DIR / "000" / "point.json").is_file(), "point 0")
+    children = _children(p.pid)
+    p.kill()  # SIGKILL: the sweep cannot tell its workers anything
+    p.communicate(timeout=TIMEOUT_S)  # the workers hold its pipes until they exit
+    assert_gone(children)
+    folder = out / POINTS_DIR / "001"
+    record = json.loads((folder / "point.json").read_text())
+    assert record["status"] == "interrupted" and record["wall_s"] > PARENT_POLL_S
+    assert_timeseries_has(folder, steps_of(folder))
+
+
 def test_an_interrupted_study_keeps_the_sweep_it_was_in(tmp_path):
     study = tmp_path / "signals.yaml"
     indented = "".join(f"    {line}\n" for line in SWEEP.splitlines())

@@ -305,6 +305,8 @@ def _record(point: Point, folder: str, status: str, message: str, wall: float,
 
 
 _stop = None  # in a local worker: the sweep's stop event (set when the sweep is interrupted)
+_busy = threading.Event()  # in a local worker: set while it runs a point
+PARENT_POLL_S = 1.0  # how often a local worker checks that the sweep is still there
 
 
 def _worker_start(stop) -> None:
@@ -317,11 +319,20 @@ def _worker_start(stop) -> None:
     os.setsid()
     for sig in interrupts.SIGNALS:
         signal.signal(sig, signal.SIG_IGN)
+    threading.Thread(target=_watch, args=(stop, os.getppid()), name="railcat-sweep-stop",
+                     daemon=True).start()
 
-    def watch() -> None:
-        stop.wait()
-        os.kill(os.getpid(), signal.SIGTERM)
-    threading.Thread(target=watch, name="railcat-sweep-stop", daemon=True).start()
+
+def _watch(stop, parent: int) -> None:
+    """Interrupt this worker's point when the sweep stops it, or when the sweep is gone
+    (killed outright: nothing else would ever stop a worker in a session of its own)."""
+    while not stop.wait(PARENT_POLL_S):
+        if os.getppid() != parent:
+            os.kill(os.getpid(), signal.SIGTERM)  # a running point writes what it has
+            while _busy.is_set():
+                time.sleep(0.05)
+            os._exit(1)
+    os.kill(os.getpid(), signal.SIGTERM)
 
 
 def _run_task(task: tuple[Point, str]) -> dict:
@@ -329,13 +340,16 @@ def _run_task(task: tuple[Point, str]) -> dict:
         return run_point(*task)
     # the handlers first, then the check: a stop that comes after the check is a signal
     with interrupts.stop_on_signals():
-        if _stop.is_set():
-            return _not_run(task[0])
+        _busy.set()
         try:
+            if _stop.is_set():
+                return _not_run(task[0])
             return run_point(*task)
         except KeyboardInterrupt:  # outside the run itself (loading, writing its outputs)
             return _record(*task, "interrupted", "interrupted before its outputs were "
                            "written", 0.0)
+        finally:
+            _busy.clear()
 
 
 def _not_run(point: Point) -> dict:
