@@ -43,20 +43,32 @@ def wait_until(p: subprocess.Popen, ready, what: str) -> None:
 
 def stop(p: subprocess.Popen, sig=signal.SIGTERM, group: bool = False) -> tuple[str, list[int]]:
     """Send ``sig`` to the command alone (``kill PID``) or to its whole process group (a
-    terminal's Ctrl-C); its stderr and the pids of the children it had."""
+    terminal's Ctrl-C), or none (0: it was signalled already); its stderr and the pids of the
+    children it had."""
     children = _children(p.pid)
-    if group:
+    if not sig:
+        pass
+    elif group:
         os.killpg(p.pid, sig)
     else:
         p.send_signal(sig)
     try:
         _, err = p.communicate(timeout=TIMEOUT_S)
     finally:
-        if p.poll() is None:
-            p.kill()
+        if p.poll() is None:  # hung: leave nothing of it behind
+            for pid in [p.pid, *children]:
+                _kill(pid)
+            p.communicate()
     assert p.returncode == 130, err
     assert "Traceback" not in err, err
     return err, children
+
+
+def _kill(pid: int) -> None:
+    try:
+        os.kill(pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
 
 
 def _children(pid: int) -> list[int]:
@@ -238,22 +250,154 @@ def test_an_interrupted_sweep_keeps_its_points_and_its_table(tmp_path, sig, grou
                           load_sweep(file), sig, group)
 
 
-def test_the_workers_of_a_sweep_killed_outright_write_their_point_and_exit(tmp_path):
-    from contact_coupler.sweep import PARENT_POLL_S, POINTS_DIR
+def start_sweep(tmp_path: Path, env=None) -> tuple[subprocess.Popen, Path, Path]:
+    """``railcat sweep`` of SWEEP on two workers, once point 0 is done; it, its file and out."""
+    from contact_coupler.sweep import POINTS_DIR
 
     file = tmp_path / "sweep.yaml"
     file.write_text("name: signals\n" + SWEEP, encoding="utf-8")
     out = tmp_path / "out"
-    p = start("sweep", file, "--out", out, "--workers", "2")
+    p = start("sweep", file, "--out", out, "--workers", "2", env=env)
     wait_until(p, lambda: (out / POINTS_DIR / "000" / "point.json").is_file(), "point 0")
+    return p, file, out
+
+
+def test_the_workers_of_a_sweep_killed_outright_write_their_point_and_exit(tmp_path):
+    from contact_coupler.sweep import POINTS_DIR
+
+    p, file, out = start_sweep(tmp_path)
     children = _children(p.pid)
     p.kill()  # SIGKILL: the sweep cannot tell its workers anything
     p.communicate(timeout=TIMEOUT_S)  # the workers hold its pipes until they exit
     assert_gone(children)
     folder = out / POINTS_DIR / "001"
     record = json.loads((folder / "point.json").read_text())
-    assert record["status"] == "interrupted" and record["wall_s"] > PARENT_POLL_S
+    assert record["status"] == "interrupted" and record["wall_s"] > 0
     assert_timeseries_has(folder, steps_of(folder))
+
+
+def _workers(pid: int) -> list[int]:
+    return [c for c in _children(pid)
+            if b"spawn_main" in Path(f"/proc/{c}/cmdline").read_bytes()]
+
+
+# Workers that never answer (stopped: SIGSTOP): the sweep kills them after a second signal or
+# after its grace period, marks their points interrupted (resumable) and ends.
+@pytest.mark.parametrize("second", [True, False], ids=["second-signal", "grace-period"])
+def test_a_sweep_whose_workers_never_answer_still_ends(tmp_path, second):
+    from contact_coupler.sweep import POINTS_DIR, _done, load_sweep, read_table
+
+    p, file, out = start_sweep(
+        tmp_path, dict(os.environ, RAILCAT_SWEEP_STOP_GRACE_S="600" if second else "3"))
+    workers = _workers(p.pid)
+    assert len(workers) == 2
+    for w in workers:
+        os.kill(w, signal.SIGSTOP)
+    t0 = time.monotonic()
+    p.send_signal(signal.SIGTERM)
+    if second:
+        time.sleep(1.0)
+    err, children = stop(p, signal.SIGTERM if second else 0)
+    assert time.monotonic() - t0 < 30
+    assert_gone(children)
+    rows = {r["point"]: r for r in read_table(out / "results.csv")}
+    assert sorted(rows) == [0, 1, 2, 3]
+    assert rows[0]["status"] == "ok"
+    why = "a second interrupt" if second else "no answer within 3 s"
+    for i in (1, 2):
+        assert rows[i]["status"] == "interrupted"
+        assert rows[i]["message"] == f"interrupted: its worker was killed after {why}"
+    assert rows[3]["status"] == "missing"
+    sweep = load_sweep(file)
+    assert not any(_done(sweep.points[i], out / POINTS_DIR / f"00{i}") for i in (1, 2, 3))
+
+
+def test_the_workers_of_a_sweep_killed_while_it_stops_exit(tmp_path):
+    # one worker never answers, so the sweep is still stopping when it is killed; the other
+    # has stopped its point and waits: both must notice that the sweep is gone
+    from contact_coupler.sweep import POINTS_DIR
+
+    p, file, out = start_sweep(tmp_path)
+    children = _children(p.pid)
+    stuck, free = _workers(p.pid)
+    os.kill(stuck, signal.SIGSTOP)
+    p.send_signal(signal.SIGTERM)
+    # the free worker's point is interrupted and written
+    wait_until(p, lambda: sum(json.loads(f.read_text())["status"] == "interrupted"
+                              for f in out.glob(f"{POINTS_DIR}/*/point.json")) >= 1,
+               "an interrupted point")
+    time.sleep(0.5)
+    p.kill()
+    os.kill(stuck, signal.SIGCONT)
+    p.communicate(timeout=TIMEOUT_S)
+    assert_gone(children)
+
+
+# Loaded by every process of the sweep (PYTHONPATH): in its workers, the first lock of
+# multiprocessing that the main thread takes once STOP_MARKER exists is followed at once by a
+# SIGTERM to the worker, so that the interrupt lands as the lock is taken, and point 2 starts
+# only then. That is when the stop once hung a sweep for ever: a worker's interrupt came as it
+# took the lock of the sweep's shared stop event to check it, and left the lock taken.
+STOP_AS_A_LOCK_IS_TAKEN = """
+import os, signal, sys, threading, time
+from multiprocessing import synchronize
+
+_worker = "--multiprocessing-fork" in sys.orig_argv
+_marker = os.environ["STOP_MARKER"]
+_enter = synchronize.SemLock.__enter__
+_fired = False
+
+def _enter_then_signal(self):
+    global _fired
+    taken = _enter(self)
+    if (_worker and not _fired and threading.current_thread() is threading.main_thread()
+            and os.path.exists(_marker)):
+        _fired = True
+        signal.raise_signal(signal.SIGTERM)
+    return taken
+
+synchronize.SemLock.__enter__ = _enter_then_signal
+
+if _worker:
+    from contact_coupler import sweep as _sweep
+
+    _run_task = _sweep._run_task
+
+    def _late_point_2(task):
+        while task[0].id == 2 and not os.path.exists(_marker):
+            time.sleep(0.01)
+        return _run_task(task)
+
+    _sweep._run_task = _late_point_2
+"""
+
+
+def test_a_sweep_stopped_as_a_worker_takes_a_lock_still_ends(tmp_path):
+    hooks = tmp_path / "hooks"
+    hooks.mkdir()
+    (hooks / "sitecustomize.py").write_text(STOP_AS_A_LOCK_IS_TAKEN, encoding="utf-8")
+    marker = tmp_path / "stopping"
+    env = dict(os.environ, STOP_MARKER=str(marker),
+               PYTHONPATH=os.pathsep.join([str(hooks), os.environ.get("PYTHONPATH", "")]))
+    from contact_coupler.sweep import POINTS_DIR, _done, load_sweep, read_table
+
+    p, file, out = start_sweep(tmp_path, env)
+    marker.touch()
+    time.sleep(0.5)  # point 2 starts, its worker interrupted as it takes a lock
+    t0 = time.monotonic()
+    err, children = stop(p, signal.SIGTERM)
+    assert time.monotonic() - t0 < 60
+    assert_gone(children)
+    assert "sweep: interrupted; run it again to resume" in err
+    rows = {r["point"]: r for r in read_table(out / "results.csv")}
+    assert sorted(rows) == [0, 1, 2, 3]
+    assert rows[0]["status"] == "ok"
+    assert rows[1]["status"] == "interrupted"
+    assert rows[2]["status"] in ("interrupted", "missing")
+    assert rows[3]["status"] == "missing"
+    sweep = load_sweep(file)
+    assert _done(sweep.points[0], out / POINTS_DIR / "000")
+    assert not any(_done(sweep.points[i], out / POINTS_DIR / f"00{i}") for i in (1, 2, 3))
 
 
 def test_an_interrupted_study_keeps_the_sweep_it_was_in(tmp_path):

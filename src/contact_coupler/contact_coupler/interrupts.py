@@ -76,3 +76,13 @@ def held():
         _pending = None
         raise KeyboardInterrupt
 
+
+
+def arrived() -> bool:
+    """Inside ``held()``: whether a SIGINT or SIGTERM has come (since the stretch began or the
+    last call), forgetting it, so that leaving the stretch does not raise it. For a stretch that
+    waits and must see each signal itself (a sweep: the first stops its workers, a second
+    forces them down) instead of being cut by ``KeyboardInterrupt`` wherever it is."""
+    global _pending
+    signum, _pending = _pending, None
+    return signum is not None

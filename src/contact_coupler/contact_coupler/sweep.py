@@ -304,52 +304,80 @@ def _record(point: Point, folder: str, status: str, message: str, wall: float,
     return record
 
 
-_stop = None  # in a local worker: the sweep's stop event (set when the sweep is interrupted)
-_busy = threading.Event()  # in a local worker: set while it runs a point
-PARENT_POLL_S = 1.0  # how often a local worker checks that the sweep is still there
+# A local worker is stopped by one SIGTERM of its own watcher thread, sent when the sweep sets
+# the shared stop flag or is gone. Nothing the worker's main thread does while it may be
+# interrupted takes a lock shared with other processes: a KeyboardInterrupt raised just as such
+# a lock was taken once left it taken, and the sweep, its workers and their watchers waited on
+# it for ever. So the stop flag is a byte of shared memory (read and written without a lock)
+# and the worker's own state is two plain flags, read by its signal handler.
+_stop = None  # in a local worker: the sweep's stop flag (non-zero once the sweep stops)
+_stopping = False  # in a local worker: the stop has reached it; it runs no further point
+_running = False  # in a local worker: it runs a point, which a stop interrupts
+WATCH_POLL_S = 0.1  # how often a local worker's watcher looks at the stop flag and the sweep
 
 
 def _worker_start(stop) -> None:
-    """Initialise a local worker: its own session, interrupts only while it runs a point."""
+    """Initialise a local worker: its own session, its own stop handler, its watcher."""
     global _stop
     _stop = stop
     # a terminal's Ctrl-C goes to the foreground process group: keep the workers out of it,
-    # so that each is interrupted once, by the parent, and never while it waits for a point
+    # so that each is interrupted once, by its watcher, and never while it waits for a point
     # (an interrupt there would kill the worker and break the pool with the results in it)
     os.setsid()
     for sig in interrupts.SIGNALS:
-        signal.signal(sig, signal.SIG_IGN)
+        signal.signal(sig, _on_stop)
     threading.Thread(target=_watch, args=(stop, os.getppid()), name="railcat-sweep-stop",
                      daemon=True).start()
 
 
+def _on_stop(signum, frame) -> None:
+    """A local worker's SIGINT or SIGTERM (outside ``simulation.run``, whose own handler
+    interrupts the run): no point after it; the point being started or written, once."""
+    global _stopping
+    if _stopping:
+        return
+    _stopping = True
+    if _running:
+        raise KeyboardInterrupt
+
+
 def _watch(stop, parent: int) -> None:
-    """Interrupt this worker's point when the sweep stops it, or when the sweep is gone
-    (killed outright: nothing else would ever stop a worker in a session of its own)."""
-    while not stop.wait(PARENT_POLL_S):
-        if os.getppid() != parent:
-            os.kill(os.getpid(), signal.SIGTERM)  # a running point writes what it has
-            while _busy.is_set():
+    """Interrupt this worker once, when the sweep stops it or is gone (killed outright:
+    nothing else would ever stop a worker in a session of its own); once the sweep is gone,
+    exit as soon as no point is running (the running one writes what it has first)."""
+    told = False
+    while True:
+        time.sleep(WATCH_POLL_S)
+        gone = os.getppid() != parent
+        if not told and (gone or stop.value):
+            told = True
+            os.kill(os.getpid(), signal.SIGTERM)
+        if gone:
+            while _running:
                 time.sleep(0.05)
             os._exit(1)
-    os.kill(os.getpid(), signal.SIGTERM)
 
 
 def _run_task(task: tuple[Point, str]) -> dict:
+    global _running, _stopping
     if _stop is None:  # a Dask worker: Dask stops it
         return run_point(*task)
-    # the handlers first, then the check: a stop that comes after the check is a signal
-    with interrupts.stop_on_signals():
-        _busy.set()
-        try:
-            if _stop.is_set():
-                return _not_run(task[0])
-            return run_point(*task)
-        except KeyboardInterrupt:  # outside the run itself (loading, writing its outputs)
-            return _record(*task, "interrupted", "interrupted before its outputs were "
-                           "written", 0.0)
-        finally:
-            _busy.clear()
+    try:
+        # running first, then the check: a stop that comes after the check interrupts the point
+        _running = True
+        if _stopping or _stop.value:
+            _running = False
+            return _not_run(task[0])
+        record = run_point(*task)
+        if record["status"] == "interrupted":  # the stop came inside the run
+            _stopping = True
+        return record
+    except KeyboardInterrupt:  # outside the run itself (loading, writing its outputs)
+        _stopping = True
+        return _record(*task, "interrupted", "interrupted before its outputs were "
+                       "written", 0.0)
+    finally:
+        _running = False
 
 
 def _not_run(point: Point) -> dict:
@@ -409,15 +437,21 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int = 1, backend: str =
     return rows
 
 
+def stop_grace_s() -> float:
+    """How long an interrupted sweep waits for its running points to write what they have
+    before it kills their workers (``RAILCAT_SWEEP_STOP_GRACE_S``, default 30 s)."""
+    return float(os.environ.get("RAILCAT_SWEEP_STOP_GRACE_S", "30"))
+
+
 def _run_local(tasks, workers, scheduler, bar) -> None:
     import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
 
     # spawn: a fresh interpreter per worker, so the BLAS limit is in place before numpy loads
     # and no state of the parent (open files, threads) is copied into the workers
     context = multiprocessing.get_context("spawn")
-    stop = context.Event()
+    stop = context.RawValue("b", 0)  # shared memory, no lock (see _stop)
 
     def outcome(future) -> dict:
         try:
@@ -427,28 +461,63 @@ def _run_local(tasks, workers, scheduler, bar) -> None:
             # finished are reported as errors (a rerun resumes them), the finished ones stand
             return _record(*futures[future], "error", f"the worker process died ({e})", 0.0)
 
+    def finish(running, interrupted: bool) -> None:
+        # stop the workers once and wait for the points they run to write what they computed;
+        # a further signal, or the grace period running out, kills them: the points they had
+        # started are marked interrupted (a rerun runs them again) with what they had written
+        for f in futures:
+            f.cancel()
+        stop.value = 1
+        grace = stop_grace_s()
+        deadline = time.monotonic() + grace
+        running = {f for f in running if not f.cancelled()}
+        while running:
+            done, running = wait(running, timeout=WATCH_POLL_S, return_when=FIRST_COMPLETED)
+            for f in done:
+                bar.step(outcome(f))
+            forced = interrupts.arrived()
+            if running and (forced or time.monotonic() > deadline):
+                # the pool's own processes (no public accessor), each ours and not yet reaped
+                for process in list((pool._processes or {}).values()):
+                    process.kill()
+                why = ("a second interrupt" if forced
+                       else f"no answer within {grace:g} s" if interrupted
+                       else "an error in the sweep")
+                for f in running:
+                    # handed to a worker, but started only if run_point made its folder
+                    point, folder = futures[f]
+                    bar.step(_record(point, folder, "interrupted", "interrupted: its worker "
+                                     f"was killed after {why}", 0.0)
+                             if Path(folder).is_dir() else _not_run(point))
+                return
+
     futures = {}
-    with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=context,
-                             initializer=_worker_start, initargs=(stop,)) as pool:
+    interrupted = False
+    # signals are held for the pool's whole life: the waits below see them (the first stops
+    # the workers, a second kills them), and no KeyboardInterrupt cuts the pool's own code
+    with interrupts.held():
+        pool = ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=context,
+                                   initializer=_worker_start, initargs=(stop,))
+        pending = set()
         try:
             for t in tasks:
                 futures[pool.submit(_run_task, t)] = t
-            for future in as_completed(futures):
-                bar.step(outcome(future))
-        except KeyboardInterrupt:
-            # stop the workers once and wait for the points they were running to write what
-            # they computed; a second interrupt waits too, so that no worker is left behind
-            with interrupts.held():
-                for f in futures:
-                    f.cancel()
-                stop.set()
-                for future in as_completed([f for f in futures if not f.cancelled()]):
-                    bar.step(outcome(future))
-            raise
+            pending = set(futures)
+            while pending and not interrupted:
+                done, pending = wait(pending, timeout=WATCH_POLL_S,
+                                     return_when=FIRST_COMPLETED)
+                for f in done:
+                    bar.step(outcome(f))
+                interrupted = interrupts.arrived()
+            if interrupted:
+                finish(pending, True)
         except BaseException:
-            for f in futures:
-                f.cancel()
+            finish(pending or set(futures), False)
             raise
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+    if interrupted:
+        raise KeyboardInterrupt
 
 
 def _run_dask(tasks, workers, scheduler, bar) -> None:
