@@ -289,6 +289,9 @@ def test_a_sweep_whose_workers_never_answer_still_ends(tmp_path, second):
 
     p, file, out = start_sweep(
         tmp_path, dict(os.environ, RAILCAT_SWEEP_STOP_GRACE_S="600" if second else "3"))
+    # both points started (run_point makes the folder first): neither worker is between points
+    wait_until(p, lambda: all((out / POINTS_DIR / f).is_dir() for f in ("001", "002")),
+               "points 1 and 2 started")
     workers = _workers(p.pid)
     assert len(workers) == 2
     for w in workers:
