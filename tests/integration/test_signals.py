@@ -88,6 +88,19 @@ def assert_gone(pids: list[int]) -> None:
     assert not alive, f"left running: {alive}"
 
 
+def wait_gone(p: subprocess.Popen, children: list[int]) -> None:
+    """After ``p`` was killed outright: it ends (its workers hold its pipes until they exit)
+    and none of ``children`` runs any more; whatever is left then is killed, so that a failure
+    leaves nothing behind."""
+    try:
+        p.communicate(timeout=TIMEOUT_S)
+        assert_gone(children)
+    finally:
+        for pid in children:
+            if _running(pid):
+                _kill(pid)
+
+
 def _running(pid: int) -> bool:
     try:
         stat = Path(f"/proc/{pid}/stat").read_text()
@@ -268,8 +281,7 @@ def test_the_workers_of_a_sweep_killed_outright_write_their_point_and_exit(tmp_p
     p, file, out = start_sweep(tmp_path)
     children = _children(p.pid)
     p.kill()  # SIGKILL: the sweep cannot tell its workers anything
-    p.communicate(timeout=TIMEOUT_S)  # the workers hold its pipes until they exit
-    assert_gone(children)
+    wait_gone(p, children)
     folder = out / POINTS_DIR / "001"
     record = json.loads((folder / "point.json").read_text())
     assert record["status"] == "interrupted" and record["wall_s"] > 0
@@ -332,8 +344,7 @@ def test_the_workers_of_a_sweep_killed_while_it_stops_exit(tmp_path):
     time.sleep(0.5)
     p.kill()
     os.kill(stuck, signal.SIGCONT)
-    p.communicate(timeout=TIMEOUT_S)
-    assert_gone(children)
+    wait_gone(p, children)
 
 
 # Loaded by every process of the sweep (PYTHONPATH): in its workers, the first lock of
