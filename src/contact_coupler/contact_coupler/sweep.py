@@ -36,7 +36,9 @@ sessions of their own, so that a terminal's Ctrl-C reaches the parent only); eac
 stops as an interrupted ``railcat run`` does, writing what it computed, with ``status:
 interrupted``; points not started are not run (``missing`` in the table). The table and the
 summary are written as usual, then the command exits as interrupted; a rerun resumes with the
-interrupted and missing points.
+interrupted and missing points. A second signal, or workers silent for ``stop_grace_s()``,
+kills the workers: the points they had started are marked interrupted. A worker whose sweep
+is gone (killed outright) stops its point the same way and exits.
 
 Backends: ``local``, a process pool (spawn context: a fresh interpreter, so the BLAS thread
 limit below holds before numpy loads); ``dask``, a ``dask.distributed`` client on a
