@@ -486,7 +486,8 @@ def _run_local(tasks, workers, scheduler, bar) -> None:
                        else f"no answer within {grace:g} s" if interrupted
                        else "an error in the sweep")
                 for f in running:
-                    # handed to a worker, but started only if run_point made its folder
+                    # handed to a worker, but started only if its folder is there (made by
+                    # run_point first, or by an earlier run of a point not done)
                     point, folder = futures[f]
                     bar.step(_record(point, folder, "interrupted", "interrupted: its worker "
                                      f"was killed after {why}", 0.0)
