@@ -212,11 +212,13 @@ def test_an_interrupted_run_writes_everything_up_to_the_stop(tmp_path, sig):
 
 # --- railcat sweep and railcat study ------------------------------------------------------
 
-# Point 0 is short (dt 1 ms); the others are long (dt 0.1 ms, ~13000 steps). On two workers
-# point 0 ends while point 1 is well into its run: the signal comes then, so point 1 is
-# interrupted mid-run, point 2 has just started and point 3 has not.
+# Point 0 is short (dt 0.5 ms, ~2600 steps); the others are long (dt 0.1 ms, ~13000 steps). On
+# two workers point 0 ends while point 1 is well into its run: the signal comes then, so point 1
+# is interrupted mid-run, point 2 has just started and point 3 has not. (At dt 1 ms point 0 took
+# ~0.8 s, and point 1's setup, ~0.3 s, could outlast it under load: the stop then came before
+# point 1 had run a step.)
 SWEEP = (f"base: {SHORT_LINE}\n"
-         "grid:\n  simulation.time_step: [1.0e-3, 1.0e-4, 1.0e-4, 1.0e-4]\n")
+         "grid:\n  simulation.time_step: [5.0e-4, 1.0e-4, 1.0e-4, 1.0e-4]\n")
 
 
 def run_interrupted_sweep(command: list, out: Path, sweep, sig=signal.SIGTERM,
