@@ -212,13 +212,16 @@ def test_an_interrupted_run_writes_everything_up_to_the_stop(tmp_path, sig):
 
 # --- railcat sweep and railcat study ------------------------------------------------------
 
-# Point 0 is short (dt 0.5 ms, ~2600 steps); the others are long (dt 0.1 ms, ~13000 steps). On
+# Point 0 is short (dt 0.5 ms, ~2600 steps); the others are long (dt 25 us, ~52000 steps). On
 # two workers point 0 ends while point 1 is well into its run: the signal comes then, so point 1
-# is interrupted mid-run, point 2 has just started and point 3 has not. (At dt 1 ms point 0 took
-# ~0.8 s, and point 1's setup, ~0.3 s, could outlast it under load: the stop then came before
-# point 1 had run a step.)
+# is interrupted mid-run, point 2 has just started and point 3 has not. Both margins matter
+# under load: at dt 1 ms point 0 took ~0.8 s and point 1's setup (~0.3 s) could outlast it (the
+# stop came before point 1 ran a step); with point 1 at dt 0.1 ms, point 0's outputs (its plot)
+# could outlast the rest of point 1's run (point 1 was done). The long points never finish.
+LONG_DT = 2.5e-5
+LONG_STEPS = int(np.floor(90.0 / (250.0 / 3.6 * LONG_DT) + 1e-9))  # the short line's 90 m
 SWEEP = (f"base: {SHORT_LINE}\n"
-         "grid:\n  simulation.time_step: [5.0e-4, 1.0e-4, 1.0e-4, 1.0e-4]\n")
+         f"grid:\n  simulation.time_step: [5.0e-4, {LONG_DT}, {LONG_DT}, {LONG_DT}]\n")
 
 
 def run_interrupted_sweep(command: list, out: Path, sweep, sig=signal.SIGTERM,
@@ -242,7 +245,7 @@ def run_interrupted_sweep(command: list, out: Path, sweep, sig=signal.SIGTERM,
     assert rows[3]["status"] == "missing"
     folder = out / POINTS_DIR / "001"
     steps = steps_of(folder)
-    assert 0 < steps < 12960 and rows[1]["steps"] == steps
+    assert 0 < steps < LONG_STEPS and rows[1]["steps"] == steps
     assert_timeseries_has(folder, steps)
     assert json.loads((folder / "point.json").read_text())["status"] == "interrupted"
     # a rerun resumes: the finished point is done, the interrupted one is not
