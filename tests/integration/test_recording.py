@@ -8,6 +8,7 @@ import json
 import os
 import re
 import shutil
+import socket
 import subprocess
 import sys
 from pathlib import Path
@@ -28,6 +29,13 @@ _RUNS = {}
 def venv_tool(name: str) -> str:
     tool = Path(sys.executable).with_name(name)
     return str(tool) if tool.exists() else shutil.which(name)
+
+
+def free_port() -> int:
+    """A TCP port of 127.0.0.1 that nothing listens on now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
 
 
 def railcat(*args, **kwargs) -> subprocess.CompletedProcess:

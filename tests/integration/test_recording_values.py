@@ -11,7 +11,6 @@ that both readers read to the end, with its failure in the statistics message.
 
 import csv
 import json
-import socket
 import sys
 from pathlib import Path
 
@@ -19,7 +18,7 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))  # importlib mode: the shared run's module
-from test_recording import SHORT_LINE, railcat, recorded_run  # noqa: E402
+from test_recording import SHORT_LINE, free_port, railcat, recorded_run  # noqa: E402
 
 from contact_coupler.recording import mcap_file
 
@@ -122,10 +121,7 @@ def test_the_saved_rrd_read_back_holds_the_runs_force_and_uplift(plain):
     import rerun as rr
 
     run, msgs, ts = plain
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    with rr.server.Server(host="127.0.0.1", port=port,
+    with rr.server.Server(host="127.0.0.1", port=free_port(),
                           datasets={"run": [str(run["rrd"])]}) as server:
         client = server.client()  # alive while the query runs
         table = client.get_dataset("run").filter_contents(

@@ -25,7 +25,7 @@ import pytest
 from PIL import Image
 
 sys.path.insert(0, str(Path(__file__).parent))  # importlib mode: the shared run's module
-from test_recording import SHORT_LINE, railcat  # noqa: E402
+from test_recording import SHORT_LINE, free_port, railcat  # noqa: E402
 
 from contact_coupler.viewer import COLORS, ELEVATION_VIEWS, TIMELINE, rerun_binary
 
@@ -50,12 +50,6 @@ def colour_pixels(rgb: np.ndarray, colour) -> int:
 def wire_pixels(png) -> dict[str, int]:
     rgb = np.asarray(Image.open(png).convert("RGB")).astype(float)
     return {name: colour_pixels(rgb, COLORS[name]) for name in ("contact_wire", "messenger")}
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @pytest.fixture(scope="module")

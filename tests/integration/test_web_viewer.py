@@ -19,8 +19,8 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))  # importlib mode: the shared modules
-from test_recording import SHORT_LINE, venv_tool  # noqa: E402
-from test_viewer import MIN_PIXELS, free_port, wire_pixels  # noqa: E402
+from test_recording import SHORT_LINE, free_port, venv_tool  # noqa: E402
+from test_viewer import MIN_PIXELS, wire_pixels  # noqa: E402
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",

@@ -327,7 +327,7 @@ def _print_statistics(result, overridden: bool = False) -> None:
     """The statistics; for an EN 50318:2002 reference scenario each beside its acceptance
     range, inside or outside (as VALIDATION.md shows them)."""
     from .core.stats import STAT_KEYS
-    from .reports.validation import acceptance_ranges
+    from .reports.validation import acceptance_ranges, in_range
     from .simulation import evaluation_window
 
     s = result.scenario
@@ -343,19 +343,19 @@ def _print_statistics(result, overridden: bool = False) -> None:
               f"of the evaluation window; {STATS_FILE} holds null")
         return
     width = max(len(_STAT_LABELS.get(k, k)) for k in STAT_KEYS)
-    inside = 0
+    n_inside = 0
     for key in STAT_KEYS:
         value, unit = result.stats[key], _UNITS.get(key.rsplit("_", 1)[-1], "")
         shown = "n/a" if value is None else f"{value:10.2f} {unit}"
         line = f"  {_STAT_LABELS.get(key, key):<{width}}  {shown}"
         if ranges and key in ranges:
             lo, hi = ranges[key]
-            ok = value is not None and lo - 1e-9 <= value <= hi + 1e-9
-            inside += ok
+            ok = in_range(value, ranges[key])
+            n_inside += ok
             line = f"{line:<{width + 20}}  range {lo:g} - {hi:g}  {'inside' if ok else 'OUTSIDE'}"
         print(line)
     if ranges:
-        print(f"  {inside} of {len(ranges)} statistics inside their EN 50318:2002 ranges")
+        print(f"  {n_inside} of {len(ranges)} statistics inside their EN 50318:2002 ranges")
 
 
 def _open_commands(observers) -> list[str]:

@@ -38,6 +38,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from urllib.parse import quote, urlparse
 
 import numpy as np
 
@@ -142,8 +143,6 @@ class RerunView:
             exe = Path(_rerun_exe())
             if shutil.which("rerun") is None and exe.exists():
                 os.environ["PATH"] = f"{exe.parent}{os.pathsep}{os.environ.get('PATH', '')}"
-            from urllib.parse import urlparse
-
             # the viewer listens on the port of --rerun-address; one already there is reused
             port = urlparse(grpc_url(self.address)).port
             try:
@@ -290,8 +289,6 @@ def rerun_binary() -> str:
 
 def web_viewer_url(url: str, web_port: int) -> str:
     """The page of the served web viewer that shows the gRPC proxy at ``url``."""
-    from urllib.parse import quote, urlparse
-
     return f"http://{urlparse(url).hostname or '127.0.0.1'}:{web_port}/?url={quote(url, safe='')}"
 
 
@@ -299,8 +296,6 @@ def _start_server(url: str, web_port: int) -> subprocess.Popen:
     """A detached ``rerun --serve-web`` bound to the address of ``url``: the gRPC proxy there
     and the web viewer over HTTP on ``web_port``. It buffers the run for viewers that connect
     later and outlives this process."""
-    from urllib.parse import urlparse
-
     u = urlparse(url)
     exe = rerun_binary()
     host = u.hostname or "127.0.0.1"

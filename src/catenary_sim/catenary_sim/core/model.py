@@ -638,9 +638,8 @@ class Catenary:
         """J0^-1 e_z at the two contact nodes (reduced DOFs), kept for the nodes of the current
         element: when the pantograph moves on to the next element, the node they share keeps
         its column (one banded solve instead of two)."""
-        cache = self._compliance_cache
-        if cache.get("key") != (a, b):
-            cols = cache.get("cols_by_node", {})
+        cols = self._compliance_cache  # {node: column} of the current element's nodes
+        if a not in cols or b not in cols:
             fresh = {}
             for node in (a, b):
                 if node in cols:
@@ -651,9 +650,8 @@ class Catenary:
                 if pos >= 0:
                     e[pos] = 1.0
                 fresh[node] = self._lu.solve(e) if pos >= 0 else e
-            self._compliance_cache = cache = {"key": (a, b), "cols": [fresh[a], fresh[b]],
-                                              "cols_by_node": fresh}
-        return cache["cols"]
+            self._compliance_cache = cols = fresh
+        return cols[a], cols[b]
 
     def compliance(self, x_contact: float) -> float:
         """d(contact-wire height)/d(contact force) at ``x_contact`` for one step [m/N]."""

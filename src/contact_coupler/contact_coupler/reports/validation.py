@@ -236,7 +236,7 @@ def _element_checks() -> list[str]:
     return lines
 
 
-def _inside(value, rng) -> bool:
+def in_range(value, rng) -> bool:
     """``value`` within the range ``(lo, hi)``, round-off forgiven; None (not computed) is not."""
     lo, hi = rng
     return value is not None and lo - 1e-9 <= value <= hi + 1e-9
@@ -252,7 +252,7 @@ def outside_ranges(res: dict, case: str, ranges: dict) -> list[str]:
         stats = r["stats"] or {}
         for key, rng in rngs.items():
             value = stats.get(key)
-            if not _inside(value, rng):
+            if not in_range(value, rng):
                 shown = "not computed" if value is None else f"{value:.4g}"
                 out.append(f"{r['name']}: {LABELS[key]} {shown}, range {rng[0]:g} – {rng[1]:g}")
     return out
@@ -279,7 +279,7 @@ def _verdict(failures: list[str], informational: list[str]) -> list[str]:
 
 def _row(key, rng, ours, other=None):
     lo, hi = rng
-    inside = _inside(ours, rng)
+    inside = in_range(ours, rng)
     o = "—" if ours is None else f"{ours:.1f}"
     cells = [LABELS[key], f"{lo:g} – {hi:g}", o]
     if other is not None:
@@ -550,7 +550,7 @@ def main(argv=None) -> int:
             st = res[("sens", label)]["stats"]
             ds = [st[k] - base[k] for k in ("mean_N", "std_N", "stat_max_N", "stat_min_N",
                                              "max_N", "min_N", "uplift_at_support_mm")]
-            inside = all(_inside(st[k], rng) for k, rng in EN2002_RANGES[300].items())
+            inside = all(in_range(st[k], rng) for k, rng in EN2002_RANGES[300].items())
             L.append(f"| {label} | {why} | " + " | ".join(f"{d:+.1f}" for d in ds) +
                      f" | {'yes' if inside else 'no'} |")
         L.append("")
