@@ -77,7 +77,6 @@ def held():
         raise KeyboardInterrupt
 
 
-
 def arrived() -> bool:
     """Inside ``held()``: whether a SIGINT or SIGTERM has come (since the stretch began or the
     last call), forgetting it, so that leaving the stretch does not raise it. For a stretch that
