@@ -471,3 +471,21 @@ def test_an_interrupted_replay_leaves_a_readable_rrd_of_what_it_sent(recorded, t
     rows = rrd_rows(rrd)
     assert rows["/plots/contact_force"] == len(clocks)
     assert rows["/line/contact_wire"] == frames
+
+
+def test_a_signal_while_a_node_moves_messages_is_a_keyboard_interrupt():
+    # a signal inside rclpy's take once came out as a RuntimeError: the coupler
+    # exited 1 with a traceback on Ctrl-C, at random (about a third of these trials did)
+    from contact_coupler.graph.launcher import _claim_domain
+    domain, lock = _claim_domain(None)
+    lock.close()
+    trials = 150
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    p = subprocess.run([sys.executable, str(Path(__file__).with_name(
+        "signal_during_transport.py")), str(trials)], capture_output=True, text=True, env=env,
+        timeout=TIMEOUT_S)
+    assert p.returncode == 0, p.stderr
+    seen = json.loads(p.stdout.strip().splitlines()[-1])
+    assert seen["taken"] > trials  # messages did move: the signals came while they did
+    assert seen["errors"] == []
+    assert seen["KeyboardInterrupt"] == trials

@@ -15,6 +15,10 @@ delivered the signal to, so the flag works also when other threads (DDS, a write
 a per-thread mask does not (a mask also sends the signal to another thread, whose delivery does
 not wake a main thread that is waiting). Both work in the main thread only (only it may set
 handlers); elsewhere they do nothing.
+
+A call into a C extension that calls back into Python must be ``held()`` too: rclpy's take
+builds each message with Python code, and a ``KeyboardInterrupt`` raised there comes out as a
+``RuntimeError`` that names no signal. (Its publish passes the ``KeyboardInterrupt`` on.)
 """
 
 from __future__ import annotations
@@ -33,7 +37,8 @@ def _in_main_thread() -> bool:
     return threading.current_thread() is threading.main_thread()
 
 
-def _handler(signum, frame) -> None:
+def handler(signum, frame) -> None:
+    """The handler of both signals: ``KeyboardInterrupt`` now, or on leaving ``held()``."""
     global _pending
     if _held:
         _pending = signum
@@ -47,12 +52,12 @@ def stop_on_signals():
     if not _in_main_thread():
         yield
         return
-    previous = {sig: signal.signal(sig, _handler) for sig in SIGNALS}
+    previous = {sig: signal.signal(sig, handler) for sig in SIGNALS}
     try:
         yield
     finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+        for sig, before in previous.items():
+            signal.signal(sig, before)
 
 
 @contextmanager

@@ -37,6 +37,7 @@ from std_msgs.msg import Float64MultiArray, String  # noqa: E402
 
 from vehicle_track_sim.vehicle_track_node import unflatten  # noqa: E402
 
+from .. import interrupts  # noqa: E402
 from .line_topics import LineTopics  # noqa: E402
 from .protocol import (COMMIT, COMMIT_NEXT, ERROR, HEAD, IMPEDANCE, KIND_NAMES,  # noqa: E402
                        NEXT_TRIAL_FIELDS, READY_QOS, ROLES, STEP_QOS, STOP, TRIAL,
@@ -109,7 +110,8 @@ class RosTransport:
                     f"the {' and '.join(missing)} node{'s' if len(missing) > 1 else ''} did "
                     f"not become ready within {limit:g} s (not started, wrong ROS_DOMAIN_ID, "
                     "or a bad scenario: see its own message)")
-            self.executor.spin_once(timeout_sec=0.05)
+            with interrupts.held():  # see interrupts: rclpy's take calls back into Python
+                self.executor.spin_once(timeout_sec=0.05)
 
     def _send(self, role, step, kind, payload=()) -> None:
         self.seq[role] += 1
@@ -238,9 +240,13 @@ class RosTransport:
                        (1.0 if geometry else 0.0, t_after, self.x[k + 1], self.head_offset,
                         self.s.contact.stiffness, self.seq["vehicle_track"]))
             # the vehicle first: the catenary's reply waits for it, so a silent vehicle is
-            # named alone
+            # named alone. The catenary may wait up to its own timeout for the vehicle's
+            # reply (a reply the coupler got but the catenary did not, from a vehicle killed
+            # as it sent it) and then answers without the trial: allow for that wait too,
+            # or the catenary would be named for the vehicle's silence
             veh = self._receive(("vehicle_track",), k, COMMIT, count=False)["vehicle_track"]
-            cat = self._receive(("catenary",), k, COMMIT_NEXT)["catenary"]
+            cat = self._receive(("catenary",), k, COMMIT_NEXT,
+                                limit=2 * self.timeout)["catenary"]
             error = self.label["catenary"]
             trial = cat[n + 3:n + 3 + len(NEXT_TRIAL_FIELDS)]
             self._next_trial = (int(trial[0]), tuple(float(v) for v in trial[1:6]),

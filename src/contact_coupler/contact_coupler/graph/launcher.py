@@ -7,7 +7,8 @@ random run token that the coupler checks in the partners' ready messages. Their 
 in one ``ros__parameters`` file, as ``ros_ws/params/railcat.yaml``.
 
 The coupler reports like the in-process run. When it has finished the partners exit on its stop
-message; a partner that dies makes the coupler stop within ``--partner-timeout`` naming it; a
+message; a partner that dies makes the coupler stop within ``--partner-timeout`` naming it
+(twice that if the vehicle_track node dies as it answers a commit: see ``RosTransport.commit``); a
 coupler that dies makes the partners stop within the same time. SIGINT (Ctrl-C) goes to the
 coupler first, which writes its outputs and says goodbye; a second one goes to every node.
 Whatever happens, no node outlives this command: leftovers get SIGTERM, then SIGKILL, and each

@@ -33,20 +33,18 @@ from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.signals import SignalHandlerOptions  # noqa: E402
 
+from .. import interrupts  # noqa: E402
+
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 DEFAULT_TIMEOUT_S = 5.0
 DEFAULT_STARTUP_TIMEOUT_S = 120.0
 
 
-def _interrupt(signum, frame):
-    raise KeyboardInterrupt
-
-
 def init(argv: list[str] | None) -> None:
     rclpy.init(args=sys.argv if argv is None else argv,
                signal_handler_options=SignalHandlerOptions.NO)
-    signal.signal(signal.SIGINT, _interrupt)
-    signal.signal(signal.SIGTERM, _interrupt)
+    for sig in interrupts.SIGNALS:
+        signal.signal(sig, interrupts.handler)
 
 
 def declare_run_parameters(node: Node) -> dict:
@@ -127,7 +125,7 @@ class Inbox:
         n = 0
         for sub in self.subs:
             while True:
-                with sub.handle:
+                with interrupts.held(), sub.handle:  # see interrupts: a signal waits
                     taken = sub.handle.take_message(sub.msg_type, sub.raw)
                 if taken is None:
                     break
