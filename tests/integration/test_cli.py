@@ -19,7 +19,8 @@ import pytest
 
 from contact_coupler import cli
 from contact_coupler.core.stats import STAT_KEYS
-from contact_coupler.scenario import list_scenarios, load_scenario
+from contact_coupler.outputs import VEHICLE_COLUMNS
+from contact_coupler.scenario import list_scenarios, load_scenario, parse_overrides
 
 SHORT_LINE = Path(__file__).parents[1] / "data" / "short-line.yaml"
 DT = load_scenario(SHORT_LINE).simulation.time_step
@@ -119,7 +120,7 @@ def test_scenario_copy_reproduces_the_run(short_run):
     text = (out / "scenario.yaml").read_text(encoding="utf-8")
     assert text.endswith(SHORT_LINE.read_text(encoding="utf-8"))
     assert "#   --set simulation.speed_kmh=260" in text
-    s = load_scenario(out / "scenario.yaml", cli.parse_overrides(["simulation.speed_kmh=260"]))
+    s = load_scenario(out / "scenario.yaml", parse_overrides(["simulation.speed_kmh=260"]))
     assert s.simulation.speed_kmh == 260.0
     assert s.name == "short-line"
 
@@ -254,7 +255,7 @@ def test_report_command_without_its_module_is_an_error(command, monkeypatch):
 
 def test_built_in_scenario_shrunk_by_overrides_loads():
     """Regression: overriding catenary.n_spans used to drop presag_max (exit 2 for a good run)."""
-    s = load_scenario("en50318-2002-250", cli.parse_overrides(
+    s = load_scenario("en50318-2002-250", parse_overrides(
         ["catenary.n_spans=3", "simulation.end_position=180", "evaluation.first_span=2",
          "evaluation.last_span=2"]))
     assert s.catenary.n_spans == 3 and isinstance(s.catenary.n_spans, int)
@@ -269,7 +270,7 @@ def test_run_with_a_vehicle_adds_its_columns(tmp_path):
                              "--set", "evaluation.first_span=2", "--set", "evaluation.last_span=2"])
     assert code == 0, stderr
     header, rows = _read_csv(out / "timeseries.csv")
-    assert header == HEADER + "," + ",".join(cli.VEHICLE_COLUMNS)
+    assert header == HEADER + "," + ",".join(VEHICLE_COLUMNS)
     wheel = rows[:, -4:]
     # at rest each wheel carries its static load (Mc/8 + Mt/4 + Mw/2) g
     assert wheel[0] == pytest.approx([78480.0] * 4, rel=1e-6)

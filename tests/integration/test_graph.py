@@ -332,7 +332,7 @@ def test_the_line_is_live_on_ros_topics(tmp_path):
     from rosbags.rosbag2 import Reader
     from rosbags.typesys import Stores, get_typestore
 
-    from contact_coupler.cli import parse_overrides
+    from contact_coupler.scenario import parse_overrides
     from contact_coupler.ends import CatenaryEnd
     from contact_coupler.recording import GEOMETRY, SUPPORT_TOPIC, stride
     from contact_coupler.scenario import load_scenario

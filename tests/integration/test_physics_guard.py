@@ -33,7 +33,8 @@ import numpy as np
 import pytest
 
 from catenary_sim.core.model import Catenary
-from contact_coupler.cli import parse_overrides, run_and_report
+from contact_coupler.outputs import run_and_report
+from contact_coupler.scenario import parse_overrides
 from contact_coupler.scenario import load_scenario
 from contact_coupler.simulation import build
 

@@ -5,7 +5,7 @@ import json
 
 import numpy as np
 
-from contact_coupler.cli import TIMESERIES_COLUMNS, VEHICLE_COLUMNS
+from contact_coupler.outputs import TIMESERIES_COLUMNS, VEHICLE_COLUMNS
 from contact_coupler.reports import studies_report
 from contact_coupler.studies import analysis, load_study, names
 from contact_coupler.sweep import POINTS_DIR, collect, write_table

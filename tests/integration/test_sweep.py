@@ -5,6 +5,7 @@ import json
 from pathlib import Path
 
 from contact_coupler import cli
+from contact_coupler.errors import EXIT_FAILED
 from contact_coupler.sweep import comparable, read_table
 
 SHORT_LINE = Path(__file__).resolve().parents[1] / "data" / "short-line.yaml"
@@ -22,7 +23,7 @@ def test_table_is_the_same_whatever_the_backend(tmp_path, capsys):
     for name, extra in (("one", ["--workers", "1"]), ("two", ["--workers", "2"]),
                         ("dask", ["--workers", "2", "--backend", "dask"])):
         out = tmp_path / name
-        assert cli.main(["sweep", str(study), "--out", str(out), *extra]) == cli.EXIT_FAILED
+        assert cli.main(["sweep", str(study), "--out", str(out), *extra]) == EXIT_FAILED
         tables[name] = read_table(out / "results.csv")
         record = json.loads((out / "points" / "000" / "point.json").read_text())
         assert set(record["blas_threads"].values()) == {"1"}  # one BLAS thread per worker
@@ -41,6 +42,6 @@ def test_table_is_the_same_whatever_the_backend(tmp_path, capsys):
     assert json.loads((point / "stats.json").read_text())["std_N"] == one[2]["std_N"]
 
     # resumed: nothing runs again, the table is unchanged
-    assert cli.main(["sweep", str(study), "--out", str(tmp_path / "one")]) == cli.EXIT_FAILED
+    assert cli.main(["sweep", str(study), "--out", str(tmp_path / "one")]) == EXIT_FAILED
     assert "4 points, 0 run, 4 already done" in capsys.readouterr().err
     assert comparable(read_table(tmp_path / "one" / "results.csv")) == comparable(one)

@@ -5,6 +5,7 @@ from pathlib import Path
 import pytest
 
 from contact_coupler import cli
+from contact_coupler.errors import EXIT_USAGE
 from contact_coupler.reports import bench_sweep
 from contact_coupler.studies import load_study, names
 from contact_coupler.sweep import SweepError, load_sweep
@@ -65,14 +66,14 @@ def test_bad_axis_is_rejected_before_any_run(tmp_path, capsys, body, words):
     for word in words:
         assert word in str(e.value)
     out = tmp_path / "out"
-    assert cli.main(["sweep", str(path), "--out", str(out)]) == cli.EXIT_USAGE
+    assert cli.main(["sweep", str(path), "--out", str(out)]) == EXIT_USAGE
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("railcat: error: ") and str(path) in err
     assert not out.exists()  # nothing ran, not even the output folder
 
 
 def test_unknown_study_is_a_usage_error(capsys):
-    assert cli.main(["study", "no-such-study"]) == cli.EXIT_USAGE
+    assert cli.main(["study", "no-such-study"]) == EXIT_USAGE
     assert "built-in studies: wave-depth" in capsys.readouterr().err
 
 
@@ -104,7 +105,7 @@ def test_study_file_with_a_bad_axis_names_the_sweep(tmp_path, capsys):
                     "shortening: none\nsweeps:\n  speeds:\n    name: s\n"
                     f"    base: {SHORT_LINE}\n    grid:\n      contact.stiffness: [true]\n",
                     encoding="utf-8")
-    assert cli.main(["study", str(path), "--out", str(tmp_path / "out")]) == cli.EXIT_USAGE
+    assert cli.main(["study", str(path), "--out", str(tmp_path / "out")]) == EXIT_USAGE
     err = capsys.readouterr().err
     assert f"{path}: sweeps.speeds: point 0 (contact.stiffness = True)" in err
     assert "contact.stiffness: True: must be a number in N/m" in err

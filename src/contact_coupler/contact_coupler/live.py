@@ -57,14 +57,13 @@ def add_viewer_arguments(g) -> None:
                         f"(default {DEFAULT_EXAGGERATION:g})")
 
 
-def observers_from_args(args: argparse.Namespace, out_dir: Path, scenario) -> list:
-    """The observers that ``railcat run``'s options ask for (none by default)."""
-    record = getattr(args, "record", None)
-    scenario_text = None
-    if record is not None:
-        from .cli import _scenario_record  # the scenario text with the overrides noted
-        scenario_text = _scenario_record(scenario, Path(out_dir), getattr(args, "overrides", []))
-    return make_observers(out_dir, scenario, record=record, rerun=getattr(args, "rerun", None),
+def observers_from_args(args: argparse.Namespace, out_dir: Path, scenario,
+                        scenario_text: str | None = None) -> list:
+    """The observers that ``railcat run``'s options ask for (none by default); a recording
+    holds ``scenario_text`` (``outputs.scenario_record``: the overrides noted) or else the
+    scenario's own text."""
+    return make_observers(out_dir, scenario, record=getattr(args, "record", None),
+                          rerun=getattr(args, "rerun", None),
                           rerun_address=getattr(args, "rerun_address", None),
                           geometry_hz=getattr(args, "geometry_hz", DEFAULT_GEOMETRY_HZ),
                           scalar_hz=getattr(args, "scalar_hz", None),

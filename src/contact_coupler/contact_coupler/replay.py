@@ -37,10 +37,10 @@ from pathlib import Path
 import numpy as np
 
 from . import interrupts
+from .errors import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
 from .live import add_viewer_arguments
 from .recording import CLOCK_TOPIC, SUPPORT_TOPIC, RecordingError, mcap_file
-
-EXIT_OK, EXIT_USAGE, EXIT_INTERRUPTED = 0, 2, 130
+from .viewer import RerunView
 
 
 def add_replay_arguments(p: argparse.ArgumentParser) -> None:
@@ -224,8 +224,6 @@ class RerunSink:
 
     def __init__(self, args: argparse.Namespace, topics: dict[str, str]) -> None:
         from rosbags.typesys import Stores, get_typestore
-
-        from .viewer import RerunView
 
         rec = Path(args.recording)
         save = args.out if args.out is not None else rec.with_name(rec.name + ".rrd")

@@ -122,6 +122,8 @@ from vehicle_track_sim.core.params import PantographParams
 from vehicle_track_sim.core.track import TrackParams
 from vehicle_track_sim.core.vehicle import VehicleParams
 
+from .errors import UsageError
+
 SCENARIO_DIR = Path(__file__).with_name("scenarios")
 # Spans between simulation.start_position and the evaluation window (module docstring).
 RUN_IN_SPANS = 1
@@ -789,6 +791,25 @@ def load_scenario(name_or_path: str | Path,
     _apply_overrides(ctx, data, overrides)
     _check_tree(ctx, data, _vehicle_track_schema(ctx, data), "")
     return _build(ctx, data, str(path), text)
+
+
+def parse_overrides(items: list[str]) -> dict[str, object]:
+    """``["a.b=VALUE", ...]`` (``railcat run --set``, the nodes' ``overrides`` parameter) ->
+    ``{"a.b": yaml.safe_load("VALUE"), ...}`` (later wins), for ``load_scenario``."""
+    overrides = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise UsageError(f"--set {item!r}: expected KEY=VALUE with a dotted scenario key, "
+                             "e.g. --set simulation.speed_kmh=280")
+        try:
+            overrides[key] = yaml.safe_load(text)
+        except yaml.YAMLError as e:
+            problem = getattr(e, "problem", None) or str(e)
+            raise UsageError(f"--set {key}: {text!r}: not a YAML value ({problem}); quote "
+                             "text, e.g. --set 'description=\"my run\"'") from None
+    return overrides
 
 
 def list_scenarios() -> list[tuple[str, str]]:

@@ -72,7 +72,10 @@ from pathlib import Path
 import yaml
 
 from . import interrupts
+from .core.stats import STAT_KEYS
+from .outputs import write_outputs
 from .scenario import ScenarioError, load_scenario
+from .simulation import run
 
 POINTS_DIR, POINT_FILE, RESULTS_FILE = "points", "point.json", "results.csv"
 SCENARIO_AXIS = "scenario"
@@ -267,15 +270,12 @@ def run_point(point: Point, folder: str) -> dict:
 
     Never raises for a failed run: a divergence is ``status: failed``, an exception
     ``status: error``, each with its message."""
-    from .cli import _write_outputs
-    from .simulation import run
-
     out = Path(folder)
     out.mkdir(parents=True, exist_ok=True)
     wall0, cpu0 = time.perf_counter(), time.process_time()
     try:
         result = run(load_scenario(point.base, point.overrides))
-        _write_outputs(out, result, _override_items(point.overrides))
+        write_outputs(out, result, _override_items(point.overrides))
         status, message = _status(result.failure), result.failure or ""
     except Exception as e:  # noqa: BLE001 -- one point's error must not stop the sweep
         status, message = "error", f"{type(e).__name__}: {e}"
@@ -549,7 +549,6 @@ def _run_dask(tasks, workers, scheduler, bar) -> None:
 
 def collect(sweep: Sweep, out: str | Path) -> list[dict]:
     """The table rows of ``sweep`` from the point folders in ``out``, by point id."""
-    from .core.stats import STAT_KEYS
 
     rows = []
     for p in sweep.points:
@@ -652,35 +651,8 @@ class _Bar:
         self.stream.flush()
 
 
-def add_commands(commands) -> None:
-    """Add ``railcat sweep`` and ``railcat study`` to the CLI's sub-command parsers."""
-    for name, helptext, what, arg, arghelp in (
-            ("sweep", "run a parameter sweep (contact_coupler.sweep)",
-             "Run every point of a sweep file and gather their statistics in one table.",
-             "file", "a sweep file (see contact_coupler.sweep)"),
-            ("study", "run one of the seed's parameter studies (contact_coupler.studies)",
-             "Run a study (or all, then write STUDIES.md); write its figures and summary.md.",
-             "name", "a study name, or all")):
-        p = commands.add_parser(name, help=helptext, description=what)
-        p.add_argument(arg, metavar="STUDY.yaml" if arg == "file" else "NAME", help=arghelp)
-        add_arguments(p)
-        p.set_defaults(handler=_command(name))
-        if name == "study":
-            p.add_argument("--no-report", dest="report", action="store_false",
-                           help="with all: do not rewrite STUDIES.md and docs/studies/")
-
-
-def _command(name: str):
-    def handler(args, extra) -> int:
-        if name == "sweep":
-            return cli(args)
-        from .studies import cli as study_cli
-        return study_cli(args)
-    return handler
-
-
 def cli(args) -> int:
-    """``railcat sweep``: the handler behind the command that cli.py adds."""
+    """``railcat sweep``: run the sweep file ``args.file``; the exit status."""
     sweep = load_sweep(args.file)
     out = args.out if args.out is not None else Path("recordings") / "sweeps" / sweep.name
     rows = run_sweep(sweep, out, workers=args.workers, backend=args.backend,

@@ -42,7 +42,7 @@ from urllib.parse import quote, urlparse
 
 import numpy as np
 
-from .recording import ObserverError
+from .recording import ObserverError, statistics_json
 
 MODES = ("spawn", "serve", "connect", "save")
 DEFAULT_ADDRESS = "127.0.0.1:9876"
@@ -350,7 +350,6 @@ class RerunViewer:
 
     def end(self, result) -> None:
         try:
-            from .recording import statistics_json
             self.view.text("statistics", f"```json\n{statistics_json(result)}\n```")
         finally:
             self.view.close()

@@ -24,6 +24,7 @@ The deformed line goes out live on the recording's geometry topics (``line_topic
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 import time
@@ -35,9 +36,16 @@ import numpy as np  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from std_msgs.msg import Float64MultiArray, String  # noqa: E402
 
+from catenary_sim.core.cable import CableConvergenceError  # noqa: E402
+from catenary_sim.core.model import CatenaryDivergence  # noqa: E402
 from vehicle_track_sim.vehicle_track_node import unflatten  # noqa: E402
 
-from .. import interrupts  # noqa: E402
+from .. import interrupts, live  # noqa: E402
+from ..core.coupling import CouplingDivergence  # noqa: E402
+from ..errors import UsageError  # noqa: E402
+from ..outputs import run_and_report, scenario_record  # noqa: E402
+from ..scenario import ScenarioError  # noqa: E402
+from ..simulation import Initial, PartnerLost, head_offset, step_positions  # noqa: E402
 from .line_topics import LineTopics  # noqa: E402
 from .protocol import (COMMIT, COMMIT_NEXT, ERROR, HEAD, IMPEDANCE, KIND_NAMES,  # noqa: E402
                        NEXT_TRIAL_FIELDS, READY_QOS, ROLES, STEP_QOS, STOP, TRIAL,
@@ -52,7 +60,6 @@ class RosTransport:
 
     def __init__(self, node, executor, s, timeout_s: float, startup_timeout_s: float,
                  run_token: str = ""):
-        from ..simulation import PartnerLost, step_positions
         self.PartnerLost = PartnerLost
         self.node, self.executor, self.s = node, executor, s
         self.dt = s.simulation.time_step
@@ -164,9 +171,6 @@ class RosTransport:
         return out
 
     def _raise_partner_error(self, role, error: str):
-        from catenary_sim.core.cable import CableConvergenceError
-        from catenary_sim.core.model import CatenaryDivergence
-        from ..core.coupling import CouplingDivergence
         name, _, text = (error or "").partition(": ")
         kinds = {"CatenaryDivergence": CatenaryDivergence,
                  "CableConvergenceError": CableConvergenceError,
@@ -185,7 +189,6 @@ class RosTransport:
     # --- the coupling's transport ---------------------------------------------------------
 
     def start(self):
-        from ..simulation import Initial, head_offset
         c, v = self.ready["catenary"], self.ready["vehicle_track"]
         self.n_supports = len(c["layout"]["support_x"])
         self.head_offset = head_offset(self.s, c["z_wire0"], v["static_force"], v["head_z0"])
@@ -323,9 +326,6 @@ def _clock(t: float) -> Clock:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from ..cli import UsageError, run_and_report
-    from ..scenario import ScenarioError
-    from ..simulation import PartnerLost
     nc.init(argv)
     node = executor = link = None
     try:
@@ -344,7 +344,7 @@ def main(argv: list[str] | None = None) -> int:
             out_param = node.get_parameter("out").value
             out = Path(out_param) if out_param else Path("recordings") / s.name
             out.mkdir(parents=True, exist_ok=True)
-            observers = _observers(node, run_args, out, s)
+            observers = _observers(node, run_args, out, s, p["overrides"])
         except (ScenarioError, UsageError) as e:
             nc.error("coupler", str(e))
             return nc.EXIT_USAGE
@@ -382,12 +382,9 @@ def main(argv: list[str] | None = None) -> int:
         nc.shutdown(node, executor)
 
 
-def _observers(node, run_args: list[str], out: Path, s) -> list:
+def _observers(node, run_args: list[str], out: Path, s, overrides: list[str]) -> list:
     """The recording and viewer observers from ``railcat run`` options, if any, and the live
     line topics (at the options' geometry rate)."""
-    import argparse
-    from ..cli import UsageError
-    from .. import live
     parser = argparse.ArgumentParser(prog="coupler run_args", add_help=False)
     live.add_run_arguments(parser)
     try:
@@ -395,7 +392,7 @@ def _observers(node, run_args: list[str], out: Path, s) -> list:
     except SystemExit:
         raise UsageError(f"parameter 'run_args': {run_args!r}: not valid railcat run "
                          "recording/viewer options") from None
-    return [*live.observers_from_args(args, out, s),
+    return [*live.observers_from_args(args, out, s, scenario_record(s, out, overrides)),
             LineTopics(node, s.simulation.time_step, args.geometry_hz)]
 
 

@@ -17,6 +17,7 @@ node asks the kernel for SIGTERM should this process die first.
 
 from __future__ import annotations
 
+import argparse
 import copy
 import ctypes
 import fcntl
@@ -32,6 +33,8 @@ from pathlib import Path
 
 import yaml
 
+from .. import live
+from ..errors import UsageError
 from . import node_common as nc
 
 MODULES = {"catenary": "catenary_sim.catenary_node",
@@ -71,7 +74,6 @@ def _claim_domain(requested: int | None):
     lock_dir.mkdir(exist_ok=True)
     if requested is not None:
         if requested not in range(0, 233):
-            from ..cli import UsageError
             raise UsageError(f"--ros-domain {requested}: a ROS_DOMAIN_ID is 0-232 "
                              "(0-101 is safe on Linux)")
         candidates = [requested]
@@ -84,7 +86,6 @@ def _claim_domain(requested: int | None):
             return d, f
         except OSError:
             f.close()
-    from ..cli import UsageError
     raise UsageError("no free ROS_DOMAIN_ID: " + (f"domain {requested} is used by another "
                      "railcat graph run" if requested is not None else
                      f"all of {DOMAIN_IDS.start}-{DOMAIN_IDS.stop - 1} are in use"))
@@ -92,11 +93,6 @@ def _claim_domain(requested: int | None):
 
 def _observer_argv(args) -> list[str]:
     """The recording and viewer options of ``args`` as command-line words for the coupler."""
-    try:
-        from .. import live
-    except ImportError:
-        return []
-    import argparse
     p = argparse.ArgumentParser(add_help=False)
     live.add_run_arguments(p)
     words = []

@@ -34,8 +34,9 @@ from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.signals import SignalHandlerOptions  # noqa: E402
 
 from .. import interrupts  # noqa: E402
-
-EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+from ..errors import (EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE,  # noqa: E402, F401
+                      UsageError, print_error)
+from ..scenario import load_scenario, parse_overrides  # noqa: E402
 DEFAULT_TIMEOUT_S = 5.0
 DEFAULT_STARTUP_TIMEOUT_S = 120.0
 
@@ -66,8 +67,6 @@ def declare_run_parameters(node: Node) -> dict:
 
 def load(p: dict):
     """The scenario the parameters name; raises ScenarioError / UsageError with the reason."""
-    from ..cli import UsageError, parse_overrides
-    from ..scenario import load_scenario
     if not p["scenario"]:
         raise UsageError("parameter 'scenario' is not set: give a built-in scenario name or a "
                          "scenario YAML path (-p scenario:=seed-300)")
@@ -79,8 +78,7 @@ def load(p: dict):
 
 
 def error(node_name: str, text: str) -> None:
-    one_line = "; ".join(part.strip() for part in text.splitlines() if part.strip())
-    print(f"railcat {node_name}: error: {one_line}", file=sys.stderr, flush=True)
+    print_error(text, f"railcat {node_name}")
 
 
 def executor_for(node: Node) -> SingleThreadedExecutor:

@@ -24,6 +24,8 @@ from . import node_common as nc  # first: it sets the BLAS threads before numpy 
 from rclpy.duration import Duration  # noqa: E402
 from std_msgs.msg import Float64MultiArray, String  # noqa: E402
 
+from ..errors import UsageError  # noqa: E402
+from ..scenario import ScenarioError  # noqa: E402
 from .protocol import (ERROR, AnswerWithError, KIND_NAMES, PEERS, READY_QOS, STEP_QOS, STOP, SequenceCheck,
                        SequenceError, listeners, message, topic, unpack)
 
@@ -37,8 +39,6 @@ class _Stop(Exception):
 
 def serve(role: str, build, argv: list[str] | None = None) -> int:
     """Run the partner node of ``role``; its exit status."""
-    from ..cli import UsageError
-    from ..scenario import ScenarioError
     nc.init(argv)
     node = None
     try:

@@ -52,6 +52,8 @@ import numpy as np
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
+from ..observe import LineLayout
+
 ROLES = ("catenary", "vehicle_track")
 
 # request kinds (catenary: IMPEDANCE, TRIAL, COMMIT, COMMIT_NEXT, STOP; vehicle_track: HEAD,
@@ -157,7 +159,6 @@ def layout_to_json(layout) -> dict:
 
 
 def layout_from_json(doc: dict):
-    from ..observe import LineLayout
     index = {name: np.asarray(doc[name], dtype=int) for name in _LAYOUT_INDEX}
     return LineLayout(nodes0=np.asarray(doc["nodes0"], dtype=float).reshape(-1, 3),
                       support_x=np.asarray(doc["support_x"], dtype=float), **index)

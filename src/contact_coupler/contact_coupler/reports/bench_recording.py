@@ -8,7 +8,8 @@ compares the medians of their wall times (the whole process: imports, building t
 stepping, writing the outputs, closing the recording and the .rrd). Defaults: geometry at 50 Hz,
 scalars every step. Full: ``seed-300`` over its first three spans (144 m, ~3460 steps), 3 runs
 each; ``--quick``: over its first two spans (96 m, ~2300 steps), 3 runs each. Target: at most
-20 % extra wall time. The window is the stretch after its first span (the run-in a window needs).
+10 % extra wall time. The window is the stretch after its first span (the run-in a window
+needs).
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from pathlib import Path
 from .sections import section_main
 
 SCENARIO = "seed-300"
-TARGET_PCT = 20.0
+TARGET_PCT = 10.0
 RUNS = 3
 # (end position [m], last span of the evaluation window) of the quick and the full stretch
 STRETCH = {True: (96.0, 2), False: (144.0, 3)}

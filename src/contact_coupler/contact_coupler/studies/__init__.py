@@ -20,7 +20,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..sweep import Sweep, SweepError, check_mapping, load_sweep, read_yaml
+from ..sweep import Sweep, SweepError, check_mapping, load_sweep, read_yaml, run_sweep
+from . import analysis
 
 STUDY_DIR = Path(__file__).parent
 DEFAULT_ROOT = Path("recordings") / "studies"
@@ -79,9 +80,6 @@ def run_study(study: Study, out: str | Path, *, workers: int = 1, backend: str =
               scheduler: str | None = None, stream=None) -> dict:
     """Run every sweep of ``study`` into ``out/<label>``, then write its figures and
     ``summary.md``; return ``{label: rows}``."""
-    from ..sweep import run_sweep
-    from . import analysis
-
     out = Path(out)
     tables = {label: run_sweep(sweep, out / label, workers=workers, backend=backend,
                                scheduler=scheduler, stream=stream)
@@ -92,7 +90,7 @@ def run_study(study: Study, out: str | Path, *, workers: int = 1, backend: str =
 
 
 def cli(args) -> int:
-    """``railcat study NAME|all``: the handler behind the thin command in cli.py."""
+    """``railcat study NAME|all``: run the studies (cli.py then writes STUDIES.md after all)."""
     chosen = names() if args.name == "all" else [args.name]
     studies = [load_study(n) for n in chosen]  # every file checked before any run
     status = 0
@@ -103,7 +101,4 @@ def cli(args) -> int:
                            scheduler=args.scheduler)
         if any(r["status"] != "ok" for rows in tables.values() for r in rows):
             status = 1
-    if args.name == "all" and args.report:
-        from ..reports import studies_report
-        studies_report.main(["--from", str(args.out if args.out is not None else DEFAULT_ROOT)])
     return status

@@ -17,6 +17,10 @@ import json
 from pathlib import Path
 
 import numpy as np
+from scipy.signal import welch
+
+from ..scenario import load_scenario
+from ..simulation import evaluation_window
 
 NUMBERS_FILE, SUMMARY_FILE = "numbers.json", "summary.md"
 SPEED, DEPTH, WAVELENGTH = ("simulation.speed_kmh", "vehicle_track.irregularity.depth",
@@ -89,9 +93,6 @@ def load_series(out: Path, label: str, point: int) -> dict:
 
 def _window(study, label: str, point: int) -> tuple[float, float, float]:
     """(start, end) of the evaluation window and the contact-wire height at the supports."""
-    from ..scenario import load_scenario
-    from ..simulation import evaluation_window
-
     p = study.sweeps[label].points[point]
     s = load_scenario(p.base, p.overrides)
     return (*evaluation_window(s), s.catenary.contact_wire_height)
@@ -276,7 +277,6 @@ def _wavelength_findings(study, tables, numbers):
                      f"({lo['std_N']:.2f} N) | {at.get(20.0, float('nan')):.2f} | "
                      f"{at.get(80.0, float('nan')):.2f} | {SEED_SIGMA_MAX.get(v, float('nan')):g}"
                      " N |")
-    from ..scenario import load_scenario
 
     p = study.sweeps["wavelength"].points[0]
     span = load_scenario(p.base, p.overrides).catenary.span_length
@@ -289,7 +289,6 @@ def _wavelength_findings(study, tables, numbers):
 
 
 def _spectra_figures(study, tables, out):
-    from scipy.signal import welch
 
     rows = tables["spectra"]
     by = {round(1e3 * r[DEPTH]): r["point"] for r in rows}
@@ -322,7 +321,6 @@ def _spectra_figures(study, tables, out):
             axes[i, 0].set(ylabel=f"{what} [mm]")
             axes[i, 1].set(ylabel=f"{what} PSD [mm²·m]")
     # what the lower stage (K3 ~ 0) passes from the roof: C3 times the roof velocity
-    from ..scenario import load_scenario
 
     p = study.sweeps["spectra"].points[wavy]
     c3 = load_scenario(p.base, p.overrides).pantograph.dampings[-1]
