@@ -436,6 +436,49 @@ def test_an_interrupted_study_keeps_the_sweep_it_was_in(tmp_path):
     assert "railcat: interrupted" in err
 
 
+# --- railcat validate --------------------------------------------------------------------
+
+def test_an_interrupted_validation_stops_at_once_and_leaves_the_report_as_it_was(tmp_path):
+    # the full validation queues 29 runs; stopped as its first ones start, it used to run
+    # every queued one first (285 s here) and only then exit
+    report = tmp_path / "VALIDATION.md"
+    report.write_text("the earlier report\n", encoding="utf-8")
+    p = start("validate", "--out", report, "--workers", "2")
+    wait_until(p, lambda: len(_children(p.pid)) >= 2, "validation workers")
+    t0 = time.monotonic()
+    err, children = stop(p)
+    assert time.monotonic() - t0 < 30.0, err
+    assert "railcat: interrupted" in err
+    assert_gone(children)
+    assert report.read_text(encoding="utf-8") == "the earlier report\n"
+    assert not (tmp_path / "docs").exists()
+
+
+def test_an_interrupted_benchmark_stops_at_once_and_writes_no_report(tmp_path):
+    # its cases run in children started from threads: a stop reached the main thread only,
+    # and every queued case still ran (and printed its line) before the command exited
+    report = tmp_path / "BENCHMARKS.md"
+    p = start("bench", "--quick", "--out", report)
+    # two at a time: the cases, after the reference's one warm-up child
+    wait_until(p, lambda: len(_children(p.pid)) >= 2, "two benchmark children")
+    children = _children(p.pid)
+    p.send_signal(signal.SIGTERM)
+    try:
+        out, err = p.communicate(timeout=TIMEOUT_S)
+    finally:
+        if p.poll() is None:
+            for pid in [p.pid, *children]:
+                _kill(pid)
+            p.communicate()
+    assert p.returncode == 130, err
+    assert "Traceback" not in err and "railcat: interrupted" in err, err
+    # lines: the warm-up's, and at most the first case's (the second had just started when
+    # the stop came); before, the cases still queued ran too and printed theirs
+    assert len(re.findall(r"^  \S+ +.*: simulated .* RTF ", out, re.M)) <= 2, out
+    assert_gone(children)
+    assert not report.exists()
+
+
 # --- railcat replay ----------------------------------------------------------------------
 
 @pytest.fixture(scope="module")

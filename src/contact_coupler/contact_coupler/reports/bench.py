@@ -46,6 +46,7 @@ import queue
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
@@ -232,11 +233,12 @@ def _run_jobs(jobs: list[dict], cpus: list[int]) -> list[dict]:
     free: queue.Queue[int] = queue.Queue()
     for cpu in cpus:
         free.put(cpu)
+    children = _Children()
 
     def launch(job: dict) -> dict:
         cpu = free.get()
         try:
-            result = _launch(job, cpu)
+            result = _launch(job, cpu, children)
         finally:
             free.put(cpu)
         r = result["run"]
@@ -245,19 +247,59 @@ def _run_jobs(jobs: list[dict], cpus: list[int]) -> list[dict]:
         return result
 
     with ThreadPoolExecutor(max_workers=len(cpus)) as pool:
-        return list(pool.map(launch, jobs))
+        futures = [pool.submit(launch, job) for job in jobs]
+        try:
+            return [f.result() for f in futures]
+        except BaseException:
+            # Ctrl-C, SIGTERM (the main thread's) or a failed case: stop now, not after every
+            # queued case; the report is written at the end only
+            for f in futures:
+                f.cancel()
+            children.stop()
+            raise
 
 
-def _launch(job: dict, cpu: int) -> dict:
+class _Children:
+    """The running benchmark children, and a stop that kills them and starts no more."""
+
+    def __init__(self):
+        self.lock, self.running, self.stopped = threading.Lock(), set(), False
+
+    def start(self, cmd, **kw) -> subprocess.Popen | None:
+        with self.lock:
+            if self.stopped:
+                return None
+            proc = subprocess.Popen(cmd, **kw)
+            self.running.add(proc)
+            return proc
+
+    def done(self, proc) -> None:
+        with self.lock:
+            self.running.discard(proc)
+
+    def stop(self) -> None:
+        with self.lock:
+            self.stopped = True
+            for proc in self.running:
+                proc.kill()
+
+
+def _launch(job: dict, cpu: int, children: _Children) -> dict:
     env = dict(os.environ, **{var: "1" for var in THREAD_VARS})
     job = dict(job)
     if "pythonpath" in job:  # the reference's packages come first on the path
         env["PYTHONPATH"] = job.pop("pythonpath")
-    proc = subprocess.run([sys.executable, "-c", _CHILD_BOOT, str(cpu), json.dumps(job)],
-                          env=env, capture_output=True, text=True)
-    lines = proc.stdout.strip().splitlines()
+    proc = children.start([sys.executable, "-c", _CHILD_BOOT, str(cpu), json.dumps(job)],
+                          env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    if proc is None:
+        raise BenchError("stopped")
+    try:
+        stdout, stderr = proc.communicate()
+    finally:
+        children.done(proc)
+    lines = stdout.strip().splitlines()
     if proc.returncode != 0 or not lines:
-        tail = "; ".join(proc.stderr.strip().splitlines()[-5:])
+        tail = "; ".join(stderr.strip().splitlines()[-5:])
         raise BenchError(f"the {job['kind']} run of {job['scenario']} on core {cpu} exited with "
                          f"status {proc.returncode} and no result ({tail or 'no stderr'})")
     return json.loads(lines[-1])

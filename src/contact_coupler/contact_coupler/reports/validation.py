@@ -429,13 +429,24 @@ def main(argv=None) -> int:
         for label, ov, _ in SENSITIVITY:
             jobs[("sens", label)] = ("en50318-2002-300", ov, False)
     print(f"railcat validate: {len(jobs)} runs on {a.workers} worker(s)", file=sys.stderr)
-    with ProcessPoolExecutor(max_workers=a.workers) as pool:
+    pool = ProcessPoolExecutor(max_workers=a.workers)
+    futures, res = {}, {}
+    try:
         futures = {k: pool.submit(_case, j) for k, j in jobs.items()}
-        res = {}
         for k, f in futures.items():
             res[k] = f.result()
             print(f"  done: {' '.join(map(str, k))} ({time.perf_counter() - t0:.0f} s)",
                   file=sys.stderr)
+    except BaseException:
+        # Ctrl-C, SIGTERM or a failed case: stop now, not after every queued case (minutes);
+        # the report is written at the end only, so the one on disk stays whole
+        for f in futures.values():
+            f.cancel()
+        for process in list((pool._processes or {}).values()):  # no public accessor
+            process.kill()
+        raise
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
 
     img = a.out.parent / "docs" / "validation"
     L = [f"# Validation", "",
