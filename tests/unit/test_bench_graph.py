@@ -44,6 +44,7 @@ def test_the_section_states_the_ratio_the_overhead_and_where_it_goes():
     assert "waiting for a free core | 0.600 |" in text
     assert "| spin | 0.150 | 0.300 | 0.040 | 0.020 | 0.200 |" in text
     assert "the fastest median round trip in this invocation: spin" in text
+    assert "0.90 after: the cores were otherwise idle)" in text  # a load of 0.3, 0.9
 
 
 def test_a_slow_graph_is_reported_as_not_meeting_the_targets():

@@ -74,3 +74,4 @@ def test_render_writes_the_section_with_the_numbers_and_the_verdict():
     assert "+10.0 %" in text and "at most +20 %: met" in text
     assert "| without | 10.00 | 9.50 | 3.00 |" in text and "+4.0 %" in text and "11.20" in text and "5.5 MiB" in text
     assert "**not met**" in "\n".join(render(_fake(25.0, False)))
+    assert "0.50 / 1.50: above 1, other work shared the cores." in text

@@ -195,7 +195,5 @@ def _cmd_study(args: argparse.Namespace, extra: list[str]) -> int:
     return status
 
 
-
-
 if __name__ == "__main__":
     sys.exit(main())

@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from . import interrupts
-from .errors import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
+from .errors import EXIT_INTERRUPTED, EXIT_OK
 from .live import add_viewer_arguments
 from .recording import CLOCK_TOPIC, SUPPORT_TOPIC, RecordingError, mcap_file
 from .viewer import RerunView

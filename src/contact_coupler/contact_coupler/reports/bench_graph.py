@@ -32,7 +32,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from .sections import section_main
+from .sections import load_note, section_main
 
 SCENARIO = "seed-300"
 TARGET_RATIO = 1.5
@@ -157,7 +157,7 @@ def render(result: dict) -> list[str]:
         "catenary, vehicle_track, coupler, over ROS 2 topics on a domain of their own) and "
         f"in-process, alternating, {len(graph)} runs each, one run at a time on the "
         f"{result['cores']} cores (1-minute load average {result['load'][0]:.2f} before, "
-        f"{result['load'][1]:.2f} after: above 1, other work shared the cores). Wall time of "
+        f"{result['load'][1]:.2f} after{load_note(result['load'])}). Wall time of "
         "the whole command; CPU time of all its processes over that wall time (the CPU share, "
         f"at most {result['cores']}).",
         "",

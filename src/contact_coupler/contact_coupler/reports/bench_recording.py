@@ -24,7 +24,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from .sections import section_main
+from .sections import load_note, section_main
 
 SCENARIO = "seed-300"
 TARGET_PCT = 10.0
@@ -113,8 +113,8 @@ def render(result: dict) -> list[str]:
         f"{verdict} (extra CPU time of the process, threads included: "
         f"{r['cpu_overhead_pct']:+.1f} %). Recording {on['recording_mb']:.1f} MiB, `.rrd` "
         f"{on['rrd_mb']:.1f} MiB. 1-minute load average before / after the runs: "
-        f"{r['load_before']:.2f} / {r['load_after']:.2f} (above 2, other processes shared the "
-        "two cores and the numbers are noisy).",
+        f"{r['load_before']:.2f} / {r['load_after']:.2f}"
+        f"{load_note((r['load_before'], r['load_after']))}.",
         "",
     ]
 

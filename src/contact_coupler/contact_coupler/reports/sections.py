@@ -14,6 +14,13 @@ def load(name: str):
     return importlib.import_module(f"contact_coupler.reports.{name}")
 
 
+def load_note(load) -> str:
+    """What the 1-minute load averages before and after say of a section that runs one
+    command at a time (that command counts 1)."""
+    return (": above 1, other work shared the cores" if max(load) > 1.0 else
+            ": the cores were otherwise idle")
+
+
 def section_main(module, argv: list[str] | None = None) -> int:
     """The ``main`` of a section module: measure, print the section."""
     spec = getattr(module, "__spec__", None)  # run with -m, __name__ is "__main__"
