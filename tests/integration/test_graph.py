@@ -391,3 +391,19 @@ def test_the_line_is_live_on_ros_topics(tmp_path):
                     assert np.all(np.abs(xyz[:, 2] - z_cw) < 0.3), topic
     supports = heard[SUPPORT_TOPIC]
     assert len(supports) == 1 and supports[0]["width"] == 2 * line.cw_supports.size
+
+
+def test_a_partner_whose_answer_outlasts_its_timeout_still_hears_the_next_request():
+    # the catenary's answer to a commit waits up to the timeout for the vehicle's reply; its
+    # watchdog then took the coupler's next request, sent at once, for silence
+    from contact_coupler.graph.launcher import _claim_domain
+    domain, lock = _claim_domain(None)
+    lock.close()
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    p = subprocess.run([sys.executable, str(Path(__file__).with_name("slow_partner.py")),
+                        str(TIMEOUT_S)], capture_output=True, text=True, env=env, timeout=120)
+    assert p.returncode == 0, p.stderr
+    doc = json.loads(p.stdout.strip().splitlines()[-1])
+    assert "went silent" not in p.stderr, p.stderr
+    assert [r[0] for r in doc["replies"]] == [1.0, 2.0], p.stderr
+    assert doc["status"] == 0

@@ -74,7 +74,7 @@ class _Partner:
             for r in PEERS[role])])
         self.seq = SequenceCheck(f"{role}: request from the coupler")
         self.token = p["run_token"]
-        self.last_request = None
+        self.last_heard = None  # a request's arrival, or the end of our answer to one
         self.step = None  # of the request being answered
         # wall time in the handler (of it, waiting for a peer's reply) and in publish
         self.compute_s = self.peer_wait_s = self.publish_s = 0.0
@@ -100,22 +100,26 @@ class _Partner:
                 self.inbox.wait(POLL_S)
             while self.pending and not self.stopped and self.failure is None:
                 self._answer(self.pending.popleft())
+                # the coupler owes the next request from our answer on, not from its
+                # request: an answer that waited for a peer (up to the same timeout) must
+                # not use up the coupler's time
+                self.last_heard = time.monotonic()
             if self.failure is not None:
                 nc.error(self.role, self.failure)
                 return nc.EXIT_FAILED
-            since = self.last_request if self.last_request is not None else t0
-            limit = self.timeout if self.last_request is not None else self.startup_timeout
+            since = self.last_heard if self.last_heard is not None else t0
+            limit = self.timeout if self.last_heard is not None else self.startup_timeout
             if time.monotonic() - since > limit:
                 nc.error(self.role, f"the coupler went silent: no request for {limit:g} s"
-                                    + ("" if self.last_request is None else
-                                       f" after request {self.seq.last}"))
+                                    + ("" if self.last_heard is None else
+                                       f" after the answer to request {self.seq.last}"))
                 return nc.EXIT_FAILED
         # the goodbye is reliable only while this publisher lives: let it be acknowledged
         self.reply.wait_for_all_acked(Duration(seconds=ACK_WAIT_S))
         return nc.EXIT_OK
 
     def _on_request(self, msg) -> None:
-        self.last_request = time.monotonic()
+        self.last_heard = time.monotonic()
         self.pending.append(msg)
 
     def reply_of(self, role, seq, kind):
