@@ -37,6 +37,7 @@ from .. import interrupts  # noqa: E402
 from ..errors import (EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE,  # noqa: E402, F401
                       UsageError, print_error)
 from ..scenario import load_scenario, parse_overrides  # noqa: E402
+
 DEFAULT_TIMEOUT_S = 5.0
 DEFAULT_STARTUP_TIMEOUT_S = 120.0
 

@@ -106,6 +106,7 @@ class _Partner:
                 self.last_heard = time.monotonic()
             if self.failure is not None:
                 nc.error(self.role, self.failure)
+                self._flush()  # the error reply that says why
                 return nc.EXIT_FAILED
             since = self.last_heard if self.last_heard is not None else t0
             limit = self.timeout if self.last_heard is not None else self.startup_timeout
@@ -114,9 +115,13 @@ class _Partner:
                                     + ("" if self.last_heard is None else
                                        f" after the answer to request {self.seq.last}"))
                 return nc.EXIT_FAILED
-        # the goodbye is reliable only while this publisher lives: let it be acknowledged
-        self.reply.wait_for_all_acked(Duration(seconds=ACK_WAIT_S))
+        self._flush()  # the goodbye
         return nc.EXIT_OK
+
+    def _flush(self) -> None:
+        # a last reply is reliable only while this publisher lives: let it be acknowledged
+        # (a node that exited at once lost the error reply naming its failure, now and then)
+        self.reply.wait_for_all_acked(Duration(seconds=ACK_WAIT_S))
 
     def _on_request(self, msg) -> None:
         self.last_heard = time.monotonic()
