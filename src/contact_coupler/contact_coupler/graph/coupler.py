@@ -60,7 +60,6 @@ class RosTransport:
 
     def __init__(self, node, executor, s, timeout_s: float, startup_timeout_s: float,
                  run_token: str = ""):
-        self.PartnerLost = PartnerLost
         self.node, self.executor, self.s = node, executor, s
         self.dt = s.simulation.time_step
         self.x = step_positions(s)  # where the catenary's trial ahead is made
@@ -113,7 +112,7 @@ class RosTransport:
             if not missing:
                 return
             if time.monotonic() - t0 > limit:
-                raise self.PartnerLost(
+                raise PartnerLost(
                     f"the {' and '.join(missing)} node{'s' if len(missing) > 1 else ''} did "
                     f"not become ready within {limit:g} s (not started, wrong ROS_DOMAIN_ID, "
                     "or a bad scenario: see its own message)")
@@ -144,13 +143,13 @@ class RosTransport:
                 if skip_older and seq < self.seq[r]:
                     continue  # the answer to a request abandoned by Ctrl-C
                 if seq != self.seq[r]:
-                    raise self.PartnerLost(
+                    raise PartnerLost(
                         f"the {r} node answered request {seq} while request {self.seq[r]} "
                         "was pending: a message was lost or reordered")
                 if rkind == ERROR:
                     self._raise_partner_error(r, error)
                 if (rstep, rkind) != (step, kind):
-                    raise self.PartnerLost(
+                    raise PartnerLost(
                         f"the {r} node answered {KIND_NAMES.get(rkind, rkind)} of step "
                         f"{rstep} to {KIND_NAMES[kind]} of step {step}")
                 out[r], self.label[r] = payload, error
@@ -160,7 +159,7 @@ class RosTransport:
             if waited > limit:
                 silent = [r for r in roles if r not in out]
                 self.lost.update(silent)
-                raise self.PartnerLost(
+                raise PartnerLost(
                     f"the {' and '.join(silent)} node went silent: no answer to "
                     f"{KIND_NAMES[kind]} of step {step} (t = {step * self.dt:.4f} s) within "
                     f"{limit:g} s")
@@ -177,7 +176,7 @@ class RosTransport:
                  "CouplingDivergence": CouplingDivergence}
         if name in kinds:  # the same failure as in-process, with the same words
             raise kinds[name](text)
-        raise self.PartnerLost(f"the {role} node failed: {error}")
+        raise PartnerLost(f"the {role} node failed: {error}")
 
     def _exchange(self, role, step, kind, payload=()) -> np.ndarray:
         self._send(role, step, kind, payload)
@@ -220,7 +219,7 @@ class RosTransport:
                 self._raise_partner_error("catenary", error)
             if status == TRIAL_MADE:
                 if made_with != inputs:  # the catenary's state now differs from in-process
-                    raise self.PartnerLost(
+                    raise PartnerLost(
                         f"the catenary node made the trial of step {self._step(t_next)} with "
                         f"{made_with}, the coupling asks for {inputs}: a message was lost "
                         "or reordered")
@@ -291,7 +290,7 @@ class RosTransport:
                 saw[r] = int(seen)
                 self.partner_times[r] = dict(zip(("compute_s", "peer_wait_s", "publish_s"),
                                                  times))
-            except self.PartnerLost:
+            except PartnerLost:
                 saw[r] = None
         return saw
 

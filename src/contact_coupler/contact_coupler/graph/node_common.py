@@ -122,14 +122,15 @@ class Inbox:
     def dispatch(self) -> int:
         """Take every message there is and call its subscription's callback; how many."""
         n = 0
-        for sub in self.subs:
-            while True:
-                with interrupts.held(), sub.handle:  # see interrupts: a signal waits
-                    taken = sub.handle.take_message(sub.msg_type, sub.raw)
-                if taken is None:
-                    break
-                sub.callback(taken[0])
-                n += 1
+        with interrupts.held():  # see interrupts: a signal waits until the takes are done
+            for sub in self.subs:
+                while True:
+                    with sub.handle:
+                        taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                    if taken is None:
+                        break
+                    sub.callback(taken[0])
+                    n += 1
         return n
 
 
