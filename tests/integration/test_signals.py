@@ -133,7 +133,7 @@ def mcap_counts(bag: Path) -> tuple[dict, dict]:
             if channel.topic == "/railcat/statistics":
                 doc = json.loads(_string(message.data))
     assert counts == {summary.channels[c].topic: n
-                      for c, n in summary.statistics.channel_message_counts.items()}
+                      for c, n in summary.statistics.channel_message_counts.items() if n}
     return counts, doc
 
 
@@ -176,8 +176,12 @@ def file_size(path: Path) -> int:
 
 # --- railcat run -------------------------------------------------------------------------
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
-def test_an_interrupted_run_writes_everything_up_to_the_stop(tmp_path, sig):
+@pytest.mark.parametrize("sig, everyone", [(signal.SIGINT, False), (signal.SIGTERM, False),
+                                           (signal.SIGTERM, True)],
+                         ids=["SIGINT", "SIGTERM", "SIGTERM-every-process"])
+def test_an_interrupted_run_writes_everything_up_to_the_stop(tmp_path, sig, everyone):
+    # everyone: the signal also reaches the observers' process at once, as when systemd stops
+    # a service (every process of its control group) or a user kills them all
     bag = tmp_path / "bag"
     # a finer time step: ~13000 steps, several seconds, so that the signal comes mid-run
     dt = 1.0e-4
@@ -187,6 +191,11 @@ def test_an_interrupted_run_writes_everything_up_to_the_stop(tmp_path, sig):
     # the full recording is ~10 MB: 2 MB on disk means steps were written, and more to come
     wait_until(p, lambda: sum(file_size(f) for f in bag.glob("*.mcap")) > 2**21,
                "2 MB of recording")
+    if everyone:
+        children = _children(p.pid)
+        assert children, "no observers' process"
+        for pid in children:
+            os.kill(pid, sig)
     err, children = stop(p, sig)
     assert_gone(children)
     assert "interrupted by the user" in err

@@ -5,7 +5,7 @@ import pytest
 
 from contact_coupler.recording import (ARRAY, MARKER, POINTS, RecordingError, _prepare_target,
                                        _typestore, array_template, stride, templates)
-from contact_coupler.reports.bench_recording import render
+from contact_coupler.reports.bench_recording import VARIANTS, render, summarise
 
 TS = _typestore()
 
@@ -57,21 +57,44 @@ def test_an_earlier_recording_is_replaced_anything_else_refused(tmp_path):
         _prepare_target(tmp_path / "file")
 
 
-def _fake(overhead, met):
-    med = {"wall_s": 10.0, "cpu_s": 9.5, "ms_per_step": 3.0, "steps": 100}
-    return {"scenario": "seed-300", "end_position_m": 48.0, "quick": True, "runs": 3,
-            "steps": 100, "wall_off_s": [10.0, 10.1, 9.9], "wall_on_s": [11.0, 11.2, 10.9],
-            "median_off": med, "median_on": {**med, "wall_s": 11.0, "recording_mb": 5.5,
-                                             "rrd_mb": 1.25},
-            "overhead_pct": overhead, "target_pct": 20.0, "met": met, "cpu_overhead_pct": 4.0,
-            "load_before": 0.5, "load_after": 1.5}
+def _runs(walls: dict) -> dict:
+    """Fake runs of each variant: variant index -> walls [s] (CPU = 0.9 wall)."""
+    out = {}
+    for i, ws in walls.items():
+        observed = VARIANTS[i][2]
+        out[i] = [{"wall_s": w, "cpu_s": 0.9 * w, "ms_per_step": 3.0, "steps": 100,
+                   **({"recording_mb": 5.5, "rrd_mb": 1.25} if observed else {})} for w in ws]
+    return out
+
+
+# plain in-process, observed, observed inline, plain graph, observed graph
+GOOD = {0: [10.0, 10.4, 9.6], 1: [10.8, 11.0, 10.5], 2: [13.0, 13.5, 12.9],
+        3: [20.0, 21.0, 19.0], 4: [21.0, 22.0, 21.5]}
+
+
+def test_the_summary_takes_each_observed_run_against_the_plain_run_of_its_kind():
+    r = summarise(_runs(GOOD), True, (0.5, 1.5))
+    rows = {(row["name"], row["observed"]): row for row in r["rows"]}
+    assert rows[("in-process", True)]["overhead_pct"] == pytest.approx(8.0)  # 10.8 / 10.0
+    assert rows[("in-process, observers inline", True)]["overhead_pct"] == pytest.approx(30.0)
+    assert rows[("graph", True)]["overhead_pct"] == pytest.approx(7.5)  # 21.5 / 20.0
+    assert rows[("graph", True)]["cpu_overhead_pct"] == pytest.approx(7.5)
+    # the inline comparison is over the target, and does not count for the verdict
+    assert r["met"] and not rows[("in-process, observers inline", True)]["met"]
+    late_graph = summarise(_runs({**GOOD, 4: [23.0, 22.5, 22.1]}), True, (0.5, 1.5))
+    assert not late_graph["met"]  # 22.5 / 20.0: +12.5 %
 
 
 def test_render_writes_the_section_with_the_numbers_and_the_verdict():
-    lines = render(_fake(10.0, True))
+    r = summarise(_runs(GOOD), True, (0.5, 1.5))
+    lines = render(r)
     text = "\n".join(lines)
     assert lines[0] == "## Recording and viewer cost"
-    assert "+10.0 %" in text and "at most +20 %: met" in text
-    assert "| without | 10.00 | 9.50 | 3.00 |" in text and "+4.0 %" in text and "11.20" in text and "5.5 MiB" in text
-    assert "**not met**" in "\n".join(render(_fake(25.0, False)))
+    assert "at most +10 % wall time, in-process and graph: met" in text
+    assert "| in-process | 10.00 | 9.00 | 3.00 |  |  | 10.00, 10.40, 9.60 |" in text
+    assert "| graph + recording + Rerun | 21.50 | 19.35 | 3.00 | +7.5 % | +7.5 % |" in text
+    assert "| in-process, observers inline + recording + Rerun | 13.00 |" in text
+    assert "+30.0 %" in text and "5.5 MiB" in text
+    bad = summarise(_runs({**GOOD, 1: [12.0, 12.0, 12.0]}), True, (0.5, 1.5))
+    assert "**not met**" in "\n".join(render(bad))
     assert "0.50 / 1.50: above 1, other work shared the cores." in text

@@ -2,7 +2,7 @@
 user's mistake raises, and the one-line form its message is printed in.
 
 A user's mistake (a bad option, parameter or scenario) is reported by its message alone, never
-by a traceback: ``UsageError`` here, ``scenario.ScenarioError`` for scenario files,
+by a traceback: ``UsageError`` and ``ScenarioError`` (for scenario files) here,
 ``recording.ObserverError`` for recording and viewer options.
 """
 
@@ -18,6 +18,11 @@ EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 class UsageError(Exception):
     """A command-line or parameter mistake other than a scenario's; the message says what
     would be valid."""
+
+
+class ScenarioError(ValueError):
+    """A scenario file (or an override) is invalid; the message names file, key and value.
+    (Here, not in ``scenario``, so that the recorder's process need not import the models.)"""
 
 
 def print_error(message: str, who: str = "railcat") -> None:

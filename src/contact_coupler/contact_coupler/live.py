@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from .offload import Offloaded
 from .recording import DEFAULT_GEOMETRY_HZ, McapRecorder, ObserverError, stride
 from .viewer import (DEFAULT_ADDRESS, DEFAULT_EXAGGERATION, DEFAULT_WEB_PORT, MODES, RerunView,
                      RerunViewer)
@@ -37,6 +38,9 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
                         f"per second of simulation time (default {DEFAULT_GEOMETRY_HZ:g})")
     g.add_argument("--scalar-hz", metavar="HZ", type=float, default=None,
                    help="rate of the scalar topics in the recording (default: every step)")
+    g.add_argument("--inline-observers", action="store_true",
+                   help="write the recording and the viewer's data in the stepping process "
+                        "itself, not in a process of their own (slower; for comparison)")
 
 
 def add_viewer_arguments(g) -> None:
@@ -69,7 +73,8 @@ def observers_from_args(args: argparse.Namespace, out_dir: Path, scenario,
                           scalar_hz=getattr(args, "scalar_hz", None),
                           exaggeration=getattr(args, "exaggeration", DEFAULT_EXAGGERATION),
                           web_port=getattr(args, "rerun_web_port", DEFAULT_WEB_PORT),
-                          scenario_text=scenario_text)
+                          scenario_text=scenario_text,
+                          offload=not getattr(args, "inline_observers", False))
 
 
 def make_observers(out_dir: Path, scenario, *, record: Path | str | bool | None = None,
@@ -78,13 +83,14 @@ def make_observers(out_dir: Path, scenario, *, record: Path | str | bool | None 
                    scalar_hz: float | None = None,
                    exaggeration: float = DEFAULT_EXAGGERATION,
                    web_port: int = DEFAULT_WEB_PORT,
-                   scenario_text: str | None = None) -> list:
+                   scenario_text: str | None = None, offload: bool = True) -> list:
     """Observers for a run of ``scenario`` writing under ``out_dir``.
 
     ``record``: None/False/"" none, True the default path, else the recording's path;
     ``rerun``: None/"" none, else one of ``viewer.MODES``. Raises ``ObserverError`` with a
     one-line message for options that cannot work. Each observer's ``path`` (where it has one)
-    says where it writes."""
+    says where it writes. With ``offload`` (the default) they run in a process of their own
+    (``offload.Offloaded``), made and checked here first."""
     out_dir = Path(out_dir)
     dt = scenario.simulation.time_step
     observers = []
@@ -98,9 +104,10 @@ def make_observers(out_dir: Path, scenario, *, record: Path | str | bool | None 
         viewer = RerunViewer(view, stride(geometry_hz, dt))
         viewer.path = save
         observers.append(viewer)
-    return observers
+    return [Offloaded(observers)] if offload and observers else observers
 
 
 def written_paths(observers) -> list[Path]:
     """The files and directories the observers write (for the "wrote" line)."""
-    return [o.path for o in observers if getattr(o, "path", None) is not None]
+    inner = [i for o in observers for i in getattr(o, "observers", [o])]
+    return [o.path for o in inner if getattr(o, "path", None) is not None]

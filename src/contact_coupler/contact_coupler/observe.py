@@ -11,6 +11,11 @@ how the subsystems were reached:
 - ``end(result)`` once with the ``RunResult`` (also after a divergence or Ctrl-C: observers
   close their files there, so the recording stays readable).
 
+Observers read of the scenario only ``name``, ``text``, whether ``vehicle_track`` is None, and
+``simulation.start_position``, ``end_position``, ``speed_kmh``; of the result only ``scenario``
+(the same), ``t``, ``failure``, ``stats`` and ``run``: that is what ``offload`` hands over to
+observers in a process of their own.
+
 No ROS imports here: the observers that write ROS 2 messages live in their own modules.
 """
 

@@ -51,7 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .scenario import ScenarioError
+from .errors import ScenarioError
 
 FRAME = "line"
 MARKER_WIDTH_M = 0.03
@@ -246,10 +246,17 @@ class McapRecorder:
     def wants_geometry(self, k: int) -> bool:
         return k % self.geometry_stride == 0
 
+    def prepare(self) -> None:
+        """Import rosbags and make its type store (``begin`` does it if this was not called):
+        a process of its own does it while the line is being built."""
+        if getattr(self, "ts", None) is None:
+            self.ts = _typestore()
+
     def begin(self, scenario, line) -> None:
         from rosbags.rosbag2 import StoragePlugin, Writer
 
-        ts = self.ts = _typestore()
+        self.prepare()
+        ts = self.ts
         self.line = line
         w = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
         try:

@@ -122,15 +122,11 @@ from vehicle_track_sim.core.params import PantographParams
 from vehicle_track_sim.core.track import TrackParams
 from vehicle_track_sim.core.vehicle import VehicleParams
 
-from .errors import UsageError
+from .errors import ScenarioError, UsageError
 
 SCENARIO_DIR = Path(__file__).with_name("scenarios")
 # Spans between simulation.start_position and the evaluation window (module docstring).
 RUN_IN_SPANS = 1
-
-
-class ScenarioError(ValueError):
-    """A scenario file (or an override) is invalid; the message names file, key and value."""
 
 
 def _check_number(field: str, value: object, unit: str, *, low: float,

@@ -323,6 +323,10 @@ class RerunViewer:
     def wants_geometry(self, k: int) -> bool:
         return k % self.geometry_stride == 0
 
+    def prepare(self) -> None:
+        """Import the Rerun SDK (``begin`` does it if this was not called)."""
+        import rerun  # noqa: F401
+
     def begin(self, scenario, line) -> None:
         self.line = line
         n0 = line.nodes0
@@ -347,6 +351,10 @@ class RerunViewer:
             line = self.line
             self.view.frame(sample.t, nodes[line.mw_nodes], nodes[line.cw_nodes],
                             nodes[self.drops], sample.x, sample.z_head)
+
+    def close(self) -> None:
+        """Close the view without the statistics (a run that ended without a result)."""
+        self.view.close()
 
     def end(self, result) -> None:
         try:

@@ -1,15 +1,17 @@
-"""What recording and the viewer cost: one scenario with ``--record --rerun save`` and without.
+"""What recording and the viewer cost: runs with ``--record --rerun save`` and without.
 
     python -m contact_coupler.reports.bench_recording [--quick]
 
 Each run is its own ``railcat run`` process (``sys.executable -m contact_coupler.cli``) with one
-BLAS thread; runs with and without the observers alternate, one at a time, and the section
-compares the medians of their wall times (the whole process: imports, building the line, the
-stepping, writing the outputs, closing the recording and the .rrd). Defaults: geometry at 50 Hz,
-scalars every step. Full: ``seed-300`` over its first three spans (144 m, ~3460 steps), 3 runs
-each; ``--quick``: over its first two spans (96 m, ~2300 steps), 3 runs each. Target: at most
-10 % extra wall time. The window is the stretch after its first span (the run-in a window
-needs).
+BLAS thread; the kinds of ``VARIANTS`` (in-process and ``--graph``, each without and with the
+observers; and in-process with ``--inline-observers``, the observers in the stepping process as
+before ``offload``, for comparison) run in turn, one at a time, and the section compares the
+medians of their wall times (the whole command: imports, building the line, the stepping,
+writing the outputs, closing the recording and the .rrd) and of the CPU time of all their
+processes. Defaults: geometry at 50 Hz, scalars every step. Full: ``seed-300`` over its first
+three spans (144 m, ~3460 steps), 5 runs each; ``--quick``: over its first two spans (96 m,
+~2300 steps), 3 runs each. Target: at most 10 % extra wall time, in-process and graph. The
+window is the stretch after its first span (the run-in a window needs).
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ from .sections import load_note, section_main
 
 SCENARIO = "seed-300"
 TARGET_PCT = 10.0
-RUNS = 3
+RUNS = {True: 3, False: 5}  # runs of each kind, quick and full: the machine is shared
 # (end position [m], last span of the evaluation window) of the quick and the full stretch
 STRETCH = {True: (96.0, 2), False: (144.0, 3)}
 
@@ -43,11 +45,17 @@ def _children_cpu() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def _one(out: Path, quick: bool, observed: bool) -> dict:
+# (name, options of railcat run, observed): alternating in this order, RUNS times
+VARIANTS = (("in-process", [], False), ("in-process", [], True),
+            ("in-process, observers inline", ["--inline-observers"], True),
+            ("graph", ["--graph"], False), ("graph", ["--graph"], True))
+
+
+def _one(out: Path, quick: bool, options: list[str], observed: bool) -> dict:
     end, last_span = STRETCH[quick]
     cmd = [sys.executable, "-m", "contact_coupler.cli", "run", SCENARIO, "--out", str(out),
            "--quiet", "--set", f"simulation.end_position={end:g}", "--set",
-           "evaluation.first_span=2", "--set", f"evaluation.last_span={last_span}"]
+           "evaluation.first_span=2", "--set", f"evaluation.last_span={last_span}", *options]
     if observed:
         cmd += ["--record", "--rerun", "save"]
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
@@ -67,56 +75,79 @@ def _one(out: Path, quick: bool, observed: bool) -> dict:
 
 
 def measure(quick: bool) -> dict:
-    """Wall time of ``SCENARIO`` with recording + Rerun save on and off (medians of RUNS)."""
-    off, on = [], []
+    """Wall time of ``SCENARIO`` in each of ``VARIANTS`` (medians of ``RUNS``, in turn); the
+    extra time of recording + Rerun save against the plain run of the same kind."""
+    runs = {i: [] for i in range(len(VARIANTS))}
     load_before = os.getloadavg()[0]
     with tempfile.TemporaryDirectory(prefix="railcat-bench-rec-") as tmp:
-        for i in range(RUNS):
-            off.append(_one(Path(tmp) / f"off{i}", quick, observed=False))
-            on.append(_one(Path(tmp) / f"on{i}", quick, observed=True))
-    med = {name: {key: statistics.median(r[key] for r in runs) for key in runs[0]}
-           for name, runs in (("off", off), ("on", on))}
-    overhead = 100.0 * (med["on"]["wall_s"] / med["off"]["wall_s"] - 1.0)
-    cpu_overhead = 100.0 * (med["on"]["cpu_s"] / med["off"]["cpu_s"] - 1.0)
+        for k in range(RUNS[quick]):
+            for i, (_, options, observed) in enumerate(VARIANTS):
+                runs[i].append(_one(Path(tmp) / f"v{i}-{k}", quick, options, observed))
+    return summarise(runs, quick, (load_before, os.getloadavg()[0]))
+
+
+def summarise(runs: dict, quick: bool, loads: tuple[float, float]) -> dict:
+    """The medians of ``runs`` (variant index -> that variant's runs, as ``_one`` gives them),
+    each observed variant's extra wall and CPU time against the plain run of its kind, and the
+    verdict (the observers' own process, in-process and graph, within ``TARGET_PCT``)."""
+    rows = []
+    for i, (name, options, observed) in enumerate(VARIANTS):
+        med = {key: statistics.median(r[key] for r in runs[i]) for key in runs[i][0]}
+        row = {"name": name, "observed": observed, "inline": "--inline-observers" in options,
+               "median": med, "walls": [r["wall_s"] for r in runs[i]]}
+        if observed:  # against the plain run of the same kind
+            kind = name.split(",")[0]
+            base = next(rows[j]["median"] for j, (n, _, obs) in enumerate(VARIANTS[:i])
+                        if not obs and n == kind)
+            row["overhead_pct"] = 100.0 * (med["wall_s"] / base["wall_s"] - 1.0)
+            row["cpu_overhead_pct"] = 100.0 * (med["cpu_s"] / base["cpu_s"] - 1.0)
+            row["met"] = row["overhead_pct"] <= TARGET_PCT
+        rows.append(row)
     return {"scenario": SCENARIO, "end_position_m": STRETCH[quick][0], "quick": quick,
-            "runs": RUNS,
-            "steps": off[0]["steps"], "wall_off_s": [r["wall_s"] for r in off],
-            "wall_on_s": [r["wall_s"] for r in on], "median_off": med["off"],
-            "median_on": med["on"], "overhead_pct": overhead, "target_pct": TARGET_PCT,
-            "met": overhead <= TARGET_PCT, "cpu_overhead_pct": cpu_overhead,
-            "load_before": load_before, "load_after": os.getloadavg()[0]}
+            "runs": len(runs[0]), "steps": runs[0][0]["steps"], "rows": rows,
+            "target_pct": TARGET_PCT,
+            "met": all(r["met"] for r in rows if r["observed"] and not r["inline"]),
+            "load_before": loads[0], "load_after": loads[1]}
 
 
 def render(result: dict) -> list[str]:
     """Markdown lines of the section "## Recording and viewer cost"."""
     r = result
-    off, on = r["median_off"], r["median_on"]
-    verdict = "met" if r["met"] else "**not met**"
     walls = (lambda xs: ", ".join(f"{x:.2f}" for x in xs))
-    return [
+    lines = [
         "## Recording and viewer cost",
         "",
         f"`railcat run {r['scenario']}` over 0-{r['end_position_m']:g} m ({r['steps']} steps"
         f"{', quick' if r['quick'] else ''}) with `--record --rerun save` (MCAP recording and "
-        "`.rrd`, geometry at 50 Hz, scalars every step) against the same run without; each run "
-        f"its own process, alternating, {r['runs']} of each; medians of the whole process's "
-        "wall time.",
+        "`.rrd`, geometry at 50 Hz, scalars every step) against the same run without, "
+        "in-process and as the ROS 2 graph (`--graph`); each run its own process, the five "
+        f"kinds in turn, {r['runs']} of each; medians of the whole command's wall time and of "
+        "the CPU time of all its processes. The recorder and the viewer's stream run in a "
+        "process of their own (`contact_coupler.offload`); `--inline-observers` runs them in "
+        "the stepping process, as before, for comparison.",
         "",
-        "| | wall [s] (median) | CPU [s] (median) | ms/step (median) | wall of each run [s] |",
-        "|---|---:|---:|---:|---|",
-        f"| without | {off['wall_s']:.2f} | {off['cpu_s']:.2f} | {off['ms_per_step']:.2f} | "
-        f"{walls(r['wall_off_s'])} |",
-        f"| with recording + Rerun | {on['wall_s']:.2f} | {on['cpu_s']:.2f} | "
-        f"{on['ms_per_step']:.2f} | {walls(r['wall_on_s'])} |",
+        "| run | wall [s] (median) | CPU [s] (median) | ms/step (median) | extra wall | "
+        "extra CPU | wall of each run [s] |",
+        "|---|---:|---:|---:|---:|---:|---|",
+    ]
+    for row in r["rows"]:
+        m = row["median"]
+        name = row["name"] + (" + recording + Rerun" if row["observed"] else "")
+        extra = (f"{row['overhead_pct']:+.1f} %", f"{row['cpu_overhead_pct']:+.1f} %") \
+            if row["observed"] else ("", "")
+        lines.append(f"| {name} | {m['wall_s']:.2f} | {m['cpu_s']:.2f} | "
+                     f"{m['ms_per_step']:.2f} | {extra[0]} | {extra[1]} | {walls(row['walls'])} |")
+    on = next(row for row in r["rows"] if row["observed"])["median"]
+    verdict = "met" if r["met"] else "**not met**"
+    lines += [
         "",
-        f"Extra wall time: {r['overhead_pct']:+.1f} %; target at most +{r['target_pct']:g} %: "
-        f"{verdict} (extra CPU time of the process, threads included: "
-        f"{r['cpu_overhead_pct']:+.1f} %). Recording {on['recording_mb']:.1f} MiB, `.rrd` "
-        f"{on['rrd_mb']:.1f} MiB. 1-minute load average before / after the runs: "
-        f"{r['load_before']:.2f} / {r['load_after']:.2f}"
-        f"{load_note((r['load_before'], r['load_after']))}.",
+        f"Target: at most +{r['target_pct']:g} % wall time, in-process and graph: {verdict}. "
+        f"Recording {on['recording_mb']:.1f} MiB, `.rrd` {on['rrd_mb']:.1f} MiB. 1-minute "
+        f"load average before / after the runs: {r['load_before']:.2f} / "
+        f"{r['load_after']:.2f}{load_note((r['load_before'], r['load_after']))}.",
         "",
     ]
+    return lines
 
 
 def main(argv: list[str] | None = None) -> int:
