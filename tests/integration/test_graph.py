@@ -282,6 +282,29 @@ def test_a_killed_coupler_stops_the_partners(tmp_path):
     _assert_all_gone(children, within=1.0)
 
 
+def test_a_signal_as_the_coupler_publishes_a_request_leaves_it_counted_and_sent():
+    # the request numbering the partners check: a signal that arrives while a request is being
+    # published is raised once it is out, so that the number counted is the number sent (the
+    # goodbye after a Ctrl-C was refused as a gap once, and the partner's count lost)
+    from contact_coupler import interrupts
+    from contact_coupler.graph.coupler import RosTransport
+
+    sent = []
+
+    class Publisher:
+        def publish(self, msg):
+            os.kill(os.getpid(), signal.SIGINT)  # the signal arrives as the message goes
+            sent.append(msg)
+
+    link = object.__new__(RosTransport)
+    link.seq, link.replies, link.req, link.publish_s = {"catenary": 0}, {}, {}, 0.0
+    link.req["catenary"] = Publisher()
+    with interrupts.stop_on_signals():
+        with pytest.raises(KeyboardInterrupt):
+            link._send("catenary", 1, 0)
+    assert link.seq["catenary"] == len(sent) == 1
+
+
 def test_sigint_shuts_the_graph_down_cleanly(tmp_path):
     proc, children = _start_graph(tmp_path)
     proc.send_signal(signal.SIGINT)

@@ -120,11 +120,14 @@ class RosTransport:
                 self.executor.spin_once(timeout_sec=0.05)
 
     def _send(self, role, step, kind, payload=()) -> None:
-        self.seq[role] += 1
-        self.replies[role] = None
-        t0 = time.perf_counter()
-        self.req[role].publish(message(self.seq[role], step, kind, payload))
-        self.publish_s += time.perf_counter() - t0
+        # a request is counted and published, or neither: a Ctrl-C between the two left the
+        # partner a number short, and it refused the goodbye as a gap in the sequence
+        with interrupts.held():
+            self.seq[role] += 1
+            self.replies[role] = None
+            t0 = time.perf_counter()
+            self.req[role].publish(message(self.seq[role], step, kind, payload))
+            self.publish_s += time.perf_counter() - t0
 
     def _receive(self, roles, step, kind, limit=None, skip_older=False, count=True) -> dict:
         """The payloads of the replies of ``roles`` to their pending requests; the error text
