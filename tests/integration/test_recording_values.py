@@ -142,6 +142,42 @@ def test_the_saved_rrd_read_back_holds_the_runs_force_and_uplift(plain):
         assert np.allclose(got, 1e3 * (z - zc0), rtol=0, atol=1e3 * FLOAT32_M), entity
 
 
+def test_the_rrd_elevation_bars_stand_at_the_wire_nodes_with_their_true_uplift(plain):
+    # the bars' positions and widths are logged once (static), their values every frame:
+    # each frame must show the recorded contact wire's uplift at the wire's nodes, and the
+    # pantograph's bar where the pantograph is
+    import rerun as rr
+
+    run, msgs, ts = plain
+    with rr.server.Server(host="127.0.0.1", port=free_port(),
+                          datasets={"run": [str(run["rrd"])]}) as server:
+        client = server.client()
+        table = client.get_dataset("run").filter_contents(
+            ["/elevation/**"]).reader(index="sim_time").to_arrow_table()
+
+    def tensors(column):
+        return [np.array(v[0]["buffer"]) for v in table.column(column).to_pylist()]
+
+    t = np.array([d.total_seconds() for d in table.column("sim_time").to_pylist()])
+    clouds = msgs["/catenary/contact_wire/points"]
+    assert len(t) == len(clouds) > 10
+    cw0 = cloud_xyz(clouds[0][1])
+    framed = (cw0[:, 0] >= 0.0) & (cw0[:, 0] <= 90.0)  # the short line's stretch, 0-90 m
+    entity = "/elevation/contact_wire"
+    abscissa, values = tensors(f"{entity}/uplift:BarChart:abscissa"), \
+        tensors(f"{entity}/uplift:BarChart:values")
+    pan_x = tensors(f"{entity}/pantograph:BarChart:abscissa")
+    for k, (lt, msg) in enumerate(clouds):
+        assert abs(t[k] * 1e9 - lt) < 1.0
+        np.testing.assert_allclose(abscissa[k], cw0[framed, 0], rtol=0, atol=1e-4)
+        z = cloud_xyz(msg)[framed, 2]
+        np.testing.assert_allclose(values[k], 1e3 * (z - cw0[framed, 2]), rtol=0,
+                                   atol=1e3 * FLOAT32_M)
+        step = int(np.flatnonzero(np.round(ts["t_s"] * 1e9) == lt)[0])
+        assert abs(pan_x[k][0] - ts["x_m"][step]) < 1e-4
+    assert max(np.max(np.abs(v)) for v in values) > 10.0  # mm: the wire did move
+
+
 def test_a_failed_run_still_closes_a_readable_recording(tmp_path):
     r = railcat("run", SHORT_LINE, "--out", tmp_path, "--record", "--rerun", "save", "--quiet",
                 "--set", "simulation.coupling.max_iterations=1",

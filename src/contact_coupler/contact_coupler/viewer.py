@@ -194,6 +194,11 @@ class RerunView:
             x = xyz[keep, 0]
             width = np.gradient(x) if x.size > 1 else np.ones(x.size)
             self.elevation[name] = (keep, x.astype(np.float32), width.astype(np.float32))
+            rec.log(f"elevation/{name}/uplift", _bar_parts(
+                rr, abscissa=x, widths=width, color=COLORS[name]), static=True)
+        for name in ELEVATION_VIEWS:
+            rec.log(f"elevation/{name}/pantograph", _bar_parts(
+                rr, widths=[PAN_BAR_M], color=COLORS["pantograph"]), static=True)
 
     # -- data ------------------------------------------------------------------------------
 
@@ -214,12 +219,14 @@ class RerunView:
             [[(head_x, -BOW_HALF_WIDTH_M, z), (head_x, BOW_HALF_WIDTH_M, z)]],
             colors=COLORS["pantograph"], radii=rr.Radius.ui_points(4.0)))
         for name, xyz in (("contact_wire", cw), ("messenger", mw)):
-            keep, x, width = self.elevation[name]
-            rec.log(f"elevation/{name}/uplift", rr.BarChart(
-                1e3 * (np.asarray(xyz)[keep, 2] - z0[name][keep]), color=COLORS[name],
-                abscissa=x, widths=width))
-        pan = rr.BarChart([1e3 * (head_z - zc0)], color=COLORS["pantograph"],
-                          abscissa=[head_x], widths=[PAN_BAR_M])
+            keep = self.elevation[name][0]
+            # only the values change: abscissa, widths and colour are static (``static``).
+            # Each tensor the SDK converts costs ~0.6 ms whatever its size, which made the
+            # bars most of a frame's cost
+            rec.log(f"elevation/{name}/uplift", rr.BarChart.from_fields(
+                values=(1e3 * (np.asarray(xyz)[keep, 2] - z0[name][keep])).astype(np.float32)))
+        pan = rr.BarChart.from_fields(values=np.array([1e3 * (head_z - zc0)], np.float32),
+                                      abscissa=np.array([head_x], np.float32))
         for name in ELEVATION_VIEWS:
             rec.log(f"elevation/{name}/pantograph", pan)
 
@@ -268,6 +275,21 @@ class RerunView:
             rec, self.rec = self.rec, None
             rec.flush(timeout_sec=30.0)
             rec.disconnect()
+
+def _bar_parts(rr, *, abscissa=None, widths=None, color=None) -> list:
+    """A bar chart's parts other than its values, to be logged static: described component
+    batches, as ``BarChart.from_fields`` cannot leave the values out."""
+    parts = []
+    if abscissa is not None:
+        parts.append(rr.components.TensorDataBatch(rr.encodings.TensorData(
+            array=np.asarray(abscissa, np.float32))).described(rr.BarChart.descriptor_abscissa()))
+    if widths is not None:
+        parts.append(rr.components.LengthBatch(np.asarray(widths, np.float32)).described(
+            rr.BarChart.descriptor_widths()))
+    if color is not None:
+        parts.append(rr.components.ColorBatch([color]).described(rr.BarChart.descriptor_color()))
+    return parts
+
 
 def _rerun_exe() -> str:
     """The ``rerun`` viewer executable: on PATH, else the one installed beside this Python."""
