@@ -28,3 +28,16 @@ class FailsToBegin(FailsAtStep):
 
     def begin(self, scenario, line) -> None:
         raise ObserverError("--rerun spawn: no viewer here (on purpose)")
+
+
+class SlowToClose(FailsAtStep):
+    """Takes ``seconds`` to close, then writes ``marker``: whoever waits for it sees the file."""
+
+    def __init__(self, marker, seconds: float) -> None:
+        super().__init__(-1)
+        self.marker, self.seconds = marker, seconds
+
+    def end(self, result) -> None:
+        import time
+        time.sleep(self.seconds)
+        self.marker.write_text(str(result.run["steps"]))

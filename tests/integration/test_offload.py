@@ -13,12 +13,13 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
-from failing_observer import FailsAtStep, FailsToBegin  # noqa: E402
+from failing_observer import FailsAtStep, FailsToBegin, SlowToClose  # noqa: E402
 from test_recording import SHORT_LINE  # noqa: E402
 from test_signals import (_children, _kill, _running, file_size, mcap_counts,  # noqa: E402
-                          rrd_rows, start, wait_until)
+                          rrd_rows, start, steps_of, wait_until)
 
 from contact_coupler import live, offload  # noqa: E402
+from contact_coupler.outputs import run_and_report  # noqa: E402
 from contact_coupler.observe import Sample  # noqa: E402
 from contact_coupler.recording import ObserverError  # noqa: E402
 from contact_coupler.scenario import load_scenario  # noqa: E402
@@ -88,6 +89,19 @@ def test_the_observers_process_records_what_the_stepping_process_would(tmp_path)
     assert len(stats) == 1 and [m[0] for m in away] == [m[0] for m in here]
     assert [m for i, m in enumerate(away) if i not in stats] == \
         [m for i, m in enumerate(here) if i not in stats]
+
+
+def test_railcat_run_returns_once_its_observers_have_closed(tmp_path,
+                                                            child_can_import_helpers):
+    # railcat run's observers finish later: the outputs are written while the observers'
+    # process closes its files, and the command returns only once both are done (here an
+    # observer that takes 3 s to close, longer than the outputs take)
+    s = load_scenario(SHORT_LINE)
+    marker = tmp_path / "closed"
+    observers = [offload.Offloaded([SlowToClose(marker, 3.0)], finish_later=True)]
+    assert run_and_report(s, tmp_path, [], quiet=True, observers=observers) == 0
+    assert marker.read_text() == str(steps_of(tmp_path))
+    assert observers[0].proc.poll() is not None  # the child has exited
 
 
 @pytest.fixture

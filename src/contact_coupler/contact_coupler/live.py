@@ -22,8 +22,8 @@ from .viewer import (DEFAULT_ADDRESS, DEFAULT_EXAGGERATION, DEFAULT_WEB_PORT, MO
 
 RECORDINGS_DIR = "recordings"
 
-__all__ = ["ObserverError", "add_run_arguments", "make_observers", "observers_from_args",
-           "written_paths"]
+__all__ = ["ObserverError", "add_run_arguments", "finish", "make_observers",
+           "observers_from_args", "written_paths"]
 
 
 def add_run_arguments(parser: argparse.ArgumentParser) -> None:
@@ -74,7 +74,8 @@ def observers_from_args(args: argparse.Namespace, out_dir: Path, scenario,
                           exaggeration=getattr(args, "exaggeration", DEFAULT_EXAGGERATION),
                           web_port=getattr(args, "rerun_web_port", DEFAULT_WEB_PORT),
                           scenario_text=scenario_text,
-                          offload=not getattr(args, "inline_observers", False))
+                          offload=not getattr(args, "inline_observers", False),
+                          finish_later=True)
 
 
 def make_observers(out_dir: Path, scenario, *, record: Path | str | bool | None = None,
@@ -83,14 +84,16 @@ def make_observers(out_dir: Path, scenario, *, record: Path | str | bool | None 
                    scalar_hz: float | None = None,
                    exaggeration: float = DEFAULT_EXAGGERATION,
                    web_port: int = DEFAULT_WEB_PORT,
-                   scenario_text: str | None = None, offload: bool = True) -> list:
+                   scenario_text: str | None = None, offload: bool = True,
+                   finish_later: bool = False) -> list:
     """Observers for a run of ``scenario`` writing under ``out_dir``.
 
     ``record``: None/False/"" none, True the default path, else the recording's path;
     ``rerun``: None/"" none, else one of ``viewer.MODES``. Raises ``ObserverError`` with a
     one-line message for options that cannot work. Each observer's ``path`` (where it has one)
     says where it writes. With ``offload`` (the default) they run in a process of their own
-    (``offload.Offloaded``), made and checked here first."""
+    (``offload.Offloaded``), made and checked here first; with ``finish_later`` too, their
+    files are complete only after ``finish(observers)``, not already at ``end``."""
     out_dir = Path(out_dir)
     dt = scenario.simulation.time_step
     observers = []
@@ -104,7 +107,15 @@ def make_observers(out_dir: Path, scenario, *, record: Path | str | bool | None 
         viewer = RerunViewer(view, stride(geometry_hz, dt))
         viewer.path = save
         observers.append(viewer)
-    return [Offloaded(observers)] if offload and observers else observers
+    return [Offloaded(observers, finish_later)] if offload and observers else observers
+
+
+def finish(observers) -> None:
+    """Wait until every observer's files are complete (``make_observers``' ``finish_later``)."""
+    for o in observers:
+        done = getattr(o, "finish", None)
+        if done is not None:
+            done()
 
 
 def written_paths(observers) -> list[Path]:

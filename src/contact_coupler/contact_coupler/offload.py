@@ -17,6 +17,11 @@ stdin and answers on the pipe ``FD``:
   at once as ``("failed", text)`` and the later steps are not shown to the observers;
 - ``("end", result)``, answered with ``None`` or the exception; then the child exits.
 
+The answer to ``begin`` is read at the next batch, not waited for: the child may still be
+importing rerun and rosbags, and the stepping need not wait for that. The answer to ``end``
+is waited for in ``end``, or with ``finish_later`` in ``finish`` (``railcat run`` writes its own
+outputs meanwhile).
+
 Nothing is lost on the way: a batch is written whole before the parent goes on (the pipe
 blocks when the child falls behind), and the parent sends every step before ``end``. The child
 ignores SIGINT and SIGTERM and lives in a process group of its own: a Ctrl-C or a ``kill`` to
@@ -28,6 +33,7 @@ readable (without the statistics).
 
 from __future__ import annotations
 
+import atexit
 import fcntl
 import os
 import pickle
@@ -97,8 +103,9 @@ class Offloaded:
     ``observers`` are made and not yet begun; their ``wants_geometry`` and ``path`` are asked
     here, in the parent (they depend on the options only)."""
 
-    def __init__(self, observers) -> None:
+    def __init__(self, observers, finish_later: bool = False) -> None:
         self.observers = list(observers)
+        self.finish_later = finish_later
         r, w = os.pipe()
         try:
             self.proc = subprocess.Popen([sys.executable, "-m", __name__, str(w)],
@@ -131,9 +138,25 @@ class Offloaded:
             self._flush()
 
     def end(self, result) -> None:
+        """Hand over the result; the child then writes the last message and closes the files.
+        Waits for that unless made with ``finish_later``: then ``finish`` waits, and the
+        caller can write its own outputs meanwhile."""
         try:
             self._flush()
             self._send(("end", ResultView.of(result)))
+        except BaseException:
+            self.close()
+            raise
+        if self.finish_later:
+            atexit.register(self.finish)  # in case the caller never does
+        else:
+            self.finish()
+
+    def finish(self) -> None:
+        """Wait until the child has closed the files; raise what failed there (idempotent)."""
+        if self._out is None:
+            return
+        try:
             if not self._begun:
                 self._begun = True
                 _raise(self._read())
@@ -147,6 +170,7 @@ class Offloaded:
 
     def close(self) -> None:
         """Close the pipe and wait for the child (idempotent)."""
+        atexit.unregister(self.finish)
         if self._out is not None:
             out, self._out = self._out, None
             try:

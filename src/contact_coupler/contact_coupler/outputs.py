@@ -27,9 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
+from . import interrupts
 from .core.stats import STAT_KEYS, lowpass
 from .errors import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, print_error
-from .live import written_paths
+from .live import finish, written_paths
 from .reports.validation import acceptance_ranges, in_range
 from .simulation import evaluation_window, run, speed_ratio
 
@@ -83,7 +84,12 @@ def run_and_report(s, out: Path, overrides: list[str], quiet: bool = False, link
     progress.finish(result.run)
 
     try:
-        written = write_outputs(out, result, overrides)
+        try:
+            written = write_outputs(out, result, overrides)
+        finally:
+            # the observers' process closes the recording meanwhile (``observers_from_args``)
+            with interrupts.held():
+                finish(observers)
     except OSError as e:
         print_error(f"cannot write the outputs to {out}: {e}")
         return EXIT_FAILED
