@@ -238,6 +238,7 @@ class McapRecorder:
         self.scalar_stride = stride(scalar_hz, dt)
         self.scenario_text = scenario_text
         self.writer = None
+        self.ts = None  # the rosbags type store, made by ``prepare``
         self.last_ns = 0
         _prepare_target(self.path)
 
@@ -249,7 +250,7 @@ class McapRecorder:
     def prepare(self) -> None:
         """Import rosbags and make its type store (``begin`` does it if this was not called):
         a process of its own does it while the line is being built."""
-        if getattr(self, "ts", None) is None:
+        if self.ts is None:
             self.ts = _typestore()
 
     def begin(self, scenario, line) -> None:

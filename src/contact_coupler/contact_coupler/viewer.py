@@ -193,7 +193,7 @@ class RerunView:
             keep = np.flatnonzero((xyz[:, 0] >= f0) & (xyz[:, 0] <= f1))
             x = xyz[keep, 0]
             width = np.gradient(x) if x.size > 1 else np.ones(x.size)
-            self.elevation[name] = (keep, x.astype(np.float32), width.astype(np.float32))
+            self.elevation[name] = keep
             rec.log(f"elevation/{name}/uplift", _bar_parts(
                 rr, abscissa=x, widths=width, color=COLORS[name]), static=True)
         for name in ELEVATION_VIEWS:
@@ -219,7 +219,7 @@ class RerunView:
             [[(head_x, -BOW_HALF_WIDTH_M, z), (head_x, BOW_HALF_WIDTH_M, z)]],
             colors=COLORS["pantograph"], radii=rr.Radius.ui_points(4.0)))
         for name, xyz in (("contact_wire", cw), ("messenger", mw)):
-            keep = self.elevation[name][0]
+            keep = self.elevation[name]
             # only the values change: abscissa, widths and colour are static (``static``).
             # Each tensor the SDK converts costs ~0.6 ms whatever its size, which made the
             # bars most of a frame's cost

@@ -95,10 +95,10 @@ def summarise(runs: dict, quick: bool, loads: tuple[float, float]) -> dict:
         med = {key: statistics.median(r[key] for r in runs[i]) for key in runs[i][0]}
         row = {"name": name, "observed": observed, "inline": "--inline-observers" in options,
                "median": med, "walls": [r["wall_s"] for r in runs[i]]}
-        if observed:  # against the plain run of the same kind
-            kind = name.split(",")[0]
-            base = next(rows[j]["median"] for j, (n, _, obs) in enumerate(VARIANTS[:i])
-                        if not obs and n == kind)
+        if observed:  # against the plain run of the same kind: its options less the inline one
+            plain = [o for o in options if o != "--inline-observers"]
+            base = next(rows[j]["median"] for j, (_, opts, obs) in enumerate(VARIANTS[:i])
+                        if not obs and opts == plain)
             row["overhead_pct"] = 100.0 * (med["wall_s"] / base["wall_s"] - 1.0)
             row["cpu_overhead_pct"] = 100.0 * (med["cpu_s"] / base["cpu_s"] - 1.0)
             row["met"] = row["overhead_pct"] <= TARGET_PCT
