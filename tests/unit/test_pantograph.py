@@ -282,3 +282,43 @@ def test_roof_lift_raises_every_mass():
     simulate(pan, round(2 * ramp / pan.dt), lambda t: 120.0, roof)
     np.testing.assert_allclose(pan.u - u0, lift, rtol=1e-3)
     np.testing.assert_allclose(pan.v, 0.0, atol=1e-6)
+
+
+@pytest.mark.parametrize("name", PARAMS)
+@pytest.mark.parametrize("mass", [0, -1])
+def test_an_applied_force_settles_as_the_static_solution(name, mass):
+    """A constant extra force F on one mass (``apply_force``, an actuator's): the damped chain
+    settles where K u = f + F e_mass (solved by hand here), and removing it returns it to the
+    equilibrium without it."""
+    p = PARAMS[name]
+    pan = Pantograph(p, dt=1e-3, speed_kmh=300.0)
+    pan.set_static(100.0)
+    m = mass % len(p.masses)
+    pan.apply_force(25.0, m)
+    simulate(pan, 40000, lambda t: 100.0)
+    f = load_vector(p, 300.0, 100.0)
+    f[m] += 25.0
+    np.testing.assert_allclose(pan.u, np.linalg.solve(pan.K, f), rtol=1e-6, atol=1e-9)
+    pan.apply_force(0.0, m)
+    simulate(pan, 40000, lambda t: 100.0)
+    np.testing.assert_allclose(pan.u, np.linalg.solve(pan.K, load_vector(p, 300.0, 100.0)),
+                               rtol=1e-6, atol=1e-9)
+
+
+def test_an_applied_force_enters_the_step_like_the_uplift():
+    """Steps under an applied force F on the lowest mass equal steps with the static uplift
+    (which acts there) raised by F, from the same state."""
+    a = Pantograph(EN50318, 1e-3, 0.0)
+    b = Pantograph(dataclasses.replace(EN50318, static_uplift=150.0), 1e-3, 0.0)
+    a.set_static(100.0)
+    b.restore(a.checkpoint())
+    a.apply_force(30.0, 1)
+    for k in range(1, 50):
+        za, ca = a.trial(k * 1e-3, 100.0)
+        zb, cb = b.trial(k * 1e-3, 100.0)
+        assert za == pytest.approx(zb, rel=1e-12, abs=1e-15) and ca == cb
+        a.commit()
+        b.commit()
+    np.testing.assert_allclose(a.u, b.u, rtol=1e-12, atol=1e-15)
+    with pytest.raises(ValueError, match="mass: must be 0 to 1"):
+        a.apply_force(1.0, 2)

@@ -92,16 +92,15 @@ class CatenaryEnd:
         return cat.support_uplift(), (cat.x.reshape(-1, 3) if geometry else None)
 
 
-class VehicleEnd:
-    """The pantograph on the roof of the vehicle on the track (or on a fixed roof)."""
+class Roof:
+    """The roof under one pantograph: a point of the vehicle on the track, or fixed (no
+    vehicle). Its motion for a step is the vehicle's trial under the pantograph's force on the
+    roof from the last committed step (the lag of the module docstring); the pantograph feels
+    it relative to the roof's settled position at t = 0."""
 
     def __init__(self, s: Scenario, which: int = 0):
-        """The pantograph ``which`` of the scenario's train (0: the leading one) on its car."""
+        """Under the pantograph ``which`` of the scenario's train (0: the leading one)."""
         dt, x0 = s.simulation.time_step, start_positions(s)[which]
-        self.pantograph = pan = Pantograph(s.train[which].params, dt, s.simulation.speed_kmh)
-        self.static_force = pan.static_contact_force()
-        pan.set_static(self.static_force)
-        self.head_z0 = pan.head_z  # head displacement from the pantograph's own datum
         self.vehicle_track = vt = None
         if s.vehicle_track is not None:
             v = s.vehicle_track
@@ -112,44 +111,71 @@ class VehicleEnd:
             except ValueError as e:  # only the explicit method's stability limit fails here
                 raise ScenarioError(f"{s.source_path}: vehicle_track.{e}") from None
             self.vehicle_track = vt
-        self._roof_z0 = 0.0 if vt is None else vt.roof_z
-        self._roof = (0.0, 0.0)
-        self._roof_t = None
-        self._roof_force = 0.0
-        self._trial_fc = None  # force of the pantograph's pending trial
+        self._z0 = 0.0 if vt is None else vt.roof_z
+        self._motion = (0.0, 0.0)
+        self._t = None
+        self.force = 0.0  # the pantograph's dynamic force on the roof [N, up +], last known
 
-    def _advance_roof(self, t_next: float) -> None:
-        if self.vehicle_track is not None and self._roof_t != t_next:
-            z, v = self.vehicle_track.trial(t_next, self._roof_force)
-            self._roof, self._roof_t = (z - self._roof_z0, v), t_next
+    def motion(self, t_next: float) -> tuple[float, float]:
+        """(z [m] from the position at t = 0, dz/dt [m/s]) of the roof at ``t_next``."""
+        if self.vehicle_track is not None and self._t != t_next:
+            z, v = self.vehicle_track.trial(t_next, self.force)
+            self._motion, self._t = (z - self._z0, v), t_next
+        return self._motion
 
-    def head_response(self, t_next: float) -> tuple[float, float]:
-        """(z0, c): head displacement at zero contact force and d z / d fc for the step."""
-        self._advance_roof(t_next)
-        self._trial_fc = 0.0
-        return self.pantograph.trial(t_next, 0.0, *self._roof)
-
-    def commit(self, t_next: float, contact_force: float) -> dict | None:
-        """Commit the step under the converged force; the vehicle's state (or None)."""
-        self._advance_roof(t_next)
-        pan = self.pantograph
-        if self._trial_fc != contact_force:
-            pan.trial(t_next, contact_force, *self._roof)
-        pan.commit()
-        self._trial_fc = None
-        vt = self.vehicle_track
-        if vt is None:
+    def commit(self) -> dict | None:
+        """Commit the vehicle's last trial; its state (or None without a vehicle)."""
+        if self.vehicle_track is None:
             return None
-        vt.commit()
-        # dynamic force of the lowest pantograph spring and damper on the roof (up +)
-        p = pan.params
-        self._roof_force = (p.stiffnesses[-1] * (pan.u[-1] - self._roof[0])
-                            + p.dampings[-1] * (pan.v[-1] - self._roof[1]))
-        return self.vehicle_state()
+        self.vehicle_track.commit()
+        return self.state()
 
-    def vehicle_state(self) -> dict | None:
+    def state(self) -> dict | None:
         vt = self.vehicle_track
         if vt is None:
             return None
         return dict(car_body_z=vt.car_body_z, car_body_pitch=vt.car_body_pitch,
                     roof_z=vt.roof_z, wheel_rail_forces=np.array(vt.wheel_rail_forces, float))
+
+
+def roof_force(pan: Pantograph, roof_motion: tuple[float, float]) -> float:
+    """Dynamic force [N, up +] of the lowest pantograph spring and damper on the roof."""
+    p = pan.params
+    return (p.stiffnesses[-1] * (pan.u[-1] - roof_motion[0])
+            + p.dampings[-1] * (pan.v[-1] - roof_motion[1]))
+
+
+class VehicleEnd:
+    """The pantograph on the roof of the vehicle on the track (or on a fixed roof)."""
+
+    def __init__(self, s: Scenario, which: int = 0):
+        """The pantograph ``which`` of the scenario's train (0: the leading one) on its car."""
+        dt = s.simulation.time_step
+        self.pantograph = pan = Pantograph(s.train[which].params, dt, s.simulation.speed_kmh)
+        self.static_force = pan.static_contact_force()
+        pan.set_static(self.static_force)
+        self.head_z0 = pan.head_z  # head displacement from the pantograph's own datum
+        self.roof = Roof(s, which)
+        self._trial_fc = None  # force of the pantograph's pending trial
+
+    def head_response(self, t_next: float) -> tuple[float, float]:
+        """(z0, c): head displacement at zero contact force and d z / d fc for the step."""
+        roof = self.roof.motion(t_next)
+        self._trial_fc = 0.0
+        return self.pantograph.trial(t_next, 0.0, *roof)
+
+    def commit(self, t_next: float, contact_force: float) -> dict | None:
+        """Commit the step under the converged force; the vehicle's state (or None)."""
+        roof = self.roof.motion(t_next)
+        pan = self.pantograph
+        if self._trial_fc != contact_force:
+            pan.trial(t_next, contact_force, *roof)
+        pan.commit()
+        self._trial_fc = None
+        state = self.roof.commit()
+        if state is not None:
+            self.roof.force = roof_force(pan, roof)
+        return state
+
+    def vehicle_state(self) -> dict | None:
+        return self.roof.state()

@@ -72,6 +72,8 @@ class Pantograph:
         Kinv = np.linalg.inv(self.K + 2.0 / dt * C + 4.0 / dt**2 * M)
         self._g_c, self._g_r = Kinv[:, 0].copy(), Kinv[:, -1].copy()
         self._gc0, self._gr0 = float(Kinv[0, 0]), float(Kinv[0, -1])
+        self._Kinv = Kinv
+        self._h_applied = None  # K_eff^-1 of an applied force (``apply_force``), or None
         self._h_f = Kinv @ self._f
         self._H = Kinv @ np.hstack([4.0 / dt**2 * M + 2.0 / dt * C, 4.0 / dt * M + C, M])
 
@@ -83,7 +85,19 @@ class Pantograph:
     def _refresh(self) -> None:
         """Recompute the history part h of the next step from the committed state."""
         self._h = self._h_f + self._H @ np.concatenate((self._u, self._v, self._a))
+        if self._h_applied is not None:
+            self._h += self._h_applied
         self._h0 = float(self._h[0])
+
+    def apply_force(self, force: float, mass: int) -> None:
+        """From the next trial on, an extra force ``force`` [N, up +] on mass ``mass`` (0: the
+        head), e.g. an actuator's; it enters f1 of the Newmark step like the uplift. 0 removes
+        it. Call between a commit and the next trial."""
+        if not 0 <= mass < self.n_dof:
+            raise ValueError(f"mass: must be 0 to {self.n_dof - 1}, got {mass!r}")
+        self._h_applied = None if force == 0.0 else float(force) * self._Kinv[:, mass]
+        self._pending = None
+        self._refresh()
 
     def static_contact_force(self) -> float:
         """Contact force [N] at which the lowest spring has its design length: F0 + F_aero."""
