@@ -23,6 +23,7 @@ setup(
     entry_points={
         'console_scripts': [
             'vehicle_track_node = vehicle_track_sim.vehicle_track_node:main',
+            'active_pantograph_node = vehicle_track_sim.active_pantograph_node:main',
         ],
     },
 )

@@ -38,6 +38,10 @@ def test_colcon_build_installs_ament_layout(tmp_path):
 
     railcat = install / "contact_coupler/lib/contact_coupler/railcat"
     assert railcat.is_file() and os.access(railcat, os.X_OK)
+    # the example of the open pantograph interface: ros2 run vehicle_track_sim
+    # active_pantograph_node (run by tests/integration/test_pantograph_interface.py)
+    example = install / "vehicle_track_sim/lib/vehicle_track_sim/active_pantograph_node"
+    assert example.is_file() and os.access(example, os.X_OK)
 
     _installed_graph_runs(install, tmp_path)
 

@@ -88,11 +88,19 @@ def _parser() -> argparse.ArgumentParser:
                         "nodes in three processes, in lockstep over topics")
     p.add_argument("--ros-domain", metavar="ID", type=int,
                    help="with --graph: the ROS_DOMAIN_ID to use (default: a free one, so that "
-                        "parallel runs never meet)")
-    p.add_argument("--ros-discovery", metavar="RANGE", default="LOCALHOST",
+                        "parallel runs never meet; with --pantograph external, the "
+                        "environment's, so that a node started elsewhere finds the run)")
+    p.add_argument("--ros-discovery", metavar="RANGE",
                    choices=("LOCALHOST", "SUBNET", "SYSTEM_DEFAULT"),
                    help="with --graph: ROS_AUTOMATIC_DISCOVERY_RANGE (default LOCALHOST: no "
-                        "packet leaves the machine)")
+                        "packet leaves the machine; with --pantograph external, the "
+                        "environment's)")
+    p.add_argument("--pantograph", choices=("built-in", "external"), default="built-in",
+                   help="with --graph: 'external' starts no pantograph and waits for a node on "
+                        "the open pantograph interface (docs/pantograph-interface.md)")
+    p.add_argument("--startup-timeout", metavar="SECONDS", type=float, default=120.0,
+                   help="with --graph: how long to wait for the nodes to become ready "
+                        "(default 120)")
     p.add_argument("--partner-timeout", metavar="SECONDS", type=float, default=5.0,
                    help="with --graph: a node silent this long is taken as lost and the run "
                         "stops (default 5)")
@@ -165,6 +173,11 @@ def _report_command(module: str):
 # --- railcat run -------------------------------------------------------------------------
 
 def _cmd_run(args: argparse.Namespace, extra: list[str]) -> int:
+    if args.pantograph == "external" and not args.graph:
+        raise UsageError("--pantograph external: an external pantograph node talks to the "
+                         "ROS 2 graph; add --graph")
+    if not args.startup_timeout > 0.0:
+        raise UsageError(f"--startup-timeout {args.startup_timeout:g}: must be > 0 seconds")
     s = load_scenario(args.scenario, parse_overrides(args.overrides))
     out = args.out if args.out is not None else Path("recordings") / s.name
     try:

@@ -146,6 +146,13 @@ class _Progress:
             f"simulated {r['sim_s']:.3f} s in {r['wall_s']:.1f} s: {r['steps']} steps, "
             f"{r['ms_per_step']:.2f} ms/step, real-time factor {r['rtf']:.3f}, "
             f"{r['iterations_mean']:.2f} coupling iterations/step\n")
+        if "pantograph_answers" in r:  # an external pantograph node: what was accepted
+            self.stream.write(
+                f"pantograph node {r['pantograph_name'] or '(unnamed)'} (answers "
+                f"{r['pantograph_answers']}): coupling mismatch accepted largest "
+                f"{r['coupling_residual_max_m']:.2e} m, mean {r['coupling_residual_mean_m']:.2e}"
+                f" m; head against z0 + c fc largest {r['pantograph_head_mismatch_max_m']:.2e} "
+                f"m, mean {r['pantograph_head_mismatch_mean_m']:.2e} m\n")
         self.stream.flush()
 
 

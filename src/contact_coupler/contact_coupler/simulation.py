@@ -218,8 +218,9 @@ def _run(s: Scenario, progress, observers, link) -> RunResult:
     wall0 = time.perf_counter()
     link = build(s) if link is None else link
     init = link.start()
+    # a pantograph node that answers once per step: each step closes with the impedance trial
     settings = CouplingSettings(s.contact.stiffness, sim.coupling_tolerance,
-                                sim.coupling_max_iterations)
+                                sim.coupling_max_iterations, getattr(link, "iterate", True))
     t = np.zeros(n + 1)
     fc = np.zeros((n + 1, n_pan))
     zh = np.zeros((n + 1, n_pan))
@@ -314,8 +315,13 @@ def _run(s: Scenario, progress, observers, link) -> RunResult:
                     newton_local_mean=local_its / trials if trials else 0.0,
                     ms_per_step=1e3 * step_wall / done if done else 0.0,
                     peak_memory_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+                    # the penetration mismatch the coupling accepted, [m]
+                    coupling_residual_max_m=float(res[1:m].max()) if done else 0.0,
+                    coupling_residual_mean_m=float(res[1:m].mean()) if done else 0.0,
                     speed_ratio=ratio,
                     n_dof=init.n_dof, n_unknowns=init.n_unknowns)
+    if hasattr(link, "interface_report"):  # an external pantograph node (graph.coupler)
+        run_info.update(("pantograph_" + k, v) for k, v in link.interface_report().items())
     lead = pans[0]
     result = RunResult(s, t[:m], lead.x, lead.contact_force, lead.z_head, lead.z_wire, it[:m],
                        res[:m], sup[:m], support_x, lead.vehicle, lead.stats, run_info,

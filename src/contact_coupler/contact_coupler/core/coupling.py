@@ -55,6 +55,9 @@ class CouplingSettings:
     stiffness: float  # N/m, penalty Ks
     tolerance: float  # m
     max_iterations: int
+    # False: a step closes with the impedance trial whatever its mismatch (a pantograph that
+    # answers once per step; the mismatch is reported, not iterated away)
+    iterate: bool = True
 
 
 @dataclass(frozen=True)
@@ -85,7 +88,7 @@ def couple_step(link: Transport, s: CouplingSettings, t_next: float, x_contact: 
         z_wire, _, fc = link.catenary_trial_impedance(t_next, x_contact, z0, c_head, Ks)
         z_head = z0 + c_head * fc
         worst = np.max(np.abs(fc - _penalty(z_head, z_wire, Ks)))
-        if worst / Ks <= s.tolerance:
+        if worst / Ks <= s.tolerance or not s.iterate:
             return StepResult(t_next, x_contact, fc, z_head, z_wire, 1, worst / Ks)
         first = 2
     for k in range(first, s.max_iterations + 1):

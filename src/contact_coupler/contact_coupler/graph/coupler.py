@@ -13,7 +13,11 @@ this run's token) and for their request subscriptions to match, so no message is
 before discovery. A partner that does not
 answer within ``timeout_s`` is reported by name and the run stops with its outputs written.
 
+With the parameter ``pantograph: external`` the coupler talks to a pantograph node of the open
+interface instead of the vehicle_track node (``ExternalTransport``, ``pantograph_interface``).
+
 Parameters: those of ``node_common`` and
+- ``pantograph`` (string): ``built-in`` (default) or ``external``;
 - ``out`` (string): output directory (default ``recordings/<scenario name>``);
 - ``quiet`` (bool): no progress display;
 - ``run_args`` (string array): further ``railcat run`` options for the recording and viewer,
@@ -26,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -45,7 +50,9 @@ from ..core.coupling import CouplingDivergence  # noqa: E402
 from ..errors import UsageError  # noqa: E402
 from ..outputs import run_and_report, scenario_record  # noqa: E402
 from ..scenario import ScenarioError  # noqa: E402
+from ..ends import Roof  # noqa: E402
 from ..simulation import Initial, PartnerLost, head_offset, pantograph_positions  # noqa: E402
+from . import pantograph_interface as pi  # noqa: E402
 from .line_topics import LineTopics  # noqa: E402
 from .protocol import (COMMIT, COMMIT_NEXT, ERROR, HEAD, IMPEDANCE, KIND_NAMES,  # noqa: E402
                        READY_QOS, ROLES, STEP_QOS, STOP, TRIAL, TRIAL_FAILED, TRIAL_MADE,
@@ -58,25 +65,29 @@ STOP_WAIT_S = 2.0  # how long to wait for the partners' goodbye at the end
 class RosTransport:
     """The coupling's view of the subsystems, over topics (see ``core.coupling.Transport``)."""
 
+    roles = ROLES  # the partners
+
     def __init__(self, node, executor, s, timeout_s: float, startup_timeout_s: float,
                  run_token: str = ""):
         self.node, self.executor, self.s = node, executor, s
+        roles = self.roles
         self.dt = s.simulation.time_step
         self.x = pantograph_positions(s)  # where the catenary's trial ahead is made
         self.n = len(s.train)  # pantographs
         self.timeout = timeout_s
         self.token = run_token
         self.req = {r: node.create_publisher(Float64MultiArray, topic(r, "request"), STEP_QOS)
-                    for r in ROLES}
-        self.seq = dict.fromkeys(ROLES, 0)
-        self.replies = dict.fromkeys(ROLES)
-        self.label = dict.fromkeys(ROLES)
-        self.ready = dict.fromkeys(ROLES)
+                    for r in roles}
+        self.seq = dict.fromkeys(roles, 0)
+        self.replies = dict.fromkeys(roles)
+        self.label = dict.fromkeys(roles)
+        self.ready = dict.fromkeys(roles)
+        self.refused = None  # why a partner's ready message was refused
         self.inbox = nc.Inbox(node, [
             node.create_subscription(Float64MultiArray, topic(r, "reply"),
                                      lambda m, r=r: self._on_reply(r, m), STEP_QOS)
-            for r in ROLES])
-        for r in ROLES:
+            for r in roles])
+        for r in roles:
             node.create_subscription(String, topic(r, "ready"),
                                      lambda m, r=r: self._on_ready(r, m), READY_QOS)
         self.clock = node.create_publisher(Clock, "/clock", STEP_QOS)
@@ -85,7 +96,7 @@ class RosTransport:
         self.exchange_s = 0.0  # wall time spent in them
         self.publish_s = 0.0  # wall time building and publishing the requests
         # each partner's compute_s, peer_wait_s and publish_s, from its goodbye
-        self.partner_times = dict.fromkeys(ROLES)
+        self.partner_times = dict.fromkeys(roles)
         self._next_head = None
         self._next_trial = None  # (status, inputs, outputs, error) of the trial ahead
         self.trials_ahead = dict.fromkeys(("used", "not_made", "asked"), 0)
@@ -108,7 +119,9 @@ class RosTransport:
     def _wait_ready(self, limit: float) -> None:
         t0 = time.monotonic()
         while True:
-            missing = [r for r in ROLES
+            if self.refused is not None:
+                raise PartnerLost(self.refused)
+            missing = [r for r in self.roles
                        if self.ready[r] is None or self.req[r].get_subscription_count() == 0]
             if not missing:
                 return
@@ -275,7 +288,7 @@ class RosTransport:
             nodes_at = m + 3 + next_trial_size(n)
         else:
             self._send("catenary", k, COMMIT, (1.0 if geometry else 0.0,))
-            out = self._receive(ROLES, k, COMMIT)
+            out = self._receive(self.roles, k, COMMIT)
             cat, veh = out["catenary"], out["vehicle_track"]
             nodes_at = m + 3
         uplift = cat[:m].copy()
@@ -298,8 +311,8 @@ class RosTransport:
         only: later calls give the first one's answer."""
         if self.saw is not None:
             return self.saw
-        self.saw = saw = dict.fromkeys(ROLES)
-        for r in ROLES:
+        self.saw = saw = dict.fromkeys(self.roles)
+        for r in self.roles:
             if r in self.lost:
                 continue
             try:
@@ -312,6 +325,130 @@ class RosTransport:
             except PartnerLost:
                 saw[r] = None
         return saw
+
+
+class ExternalTransport(RosTransport):
+    """The coupling's view with a pantograph node outside railcat (``pantograph_interface``):
+    the catenary node as in ``RosTransport``, the pantograph over the open interface, and the
+    vehicle and track (one car per pantograph) in this process, each a ``ends.Roof``.
+
+    The catenary's trials are plain exchanges here (``IMPEDANCE``, ``TRIAL``, ``COMMIT``):
+    its ``COMMIT_NEXT`` would need the next head response, which the pantograph node gives
+    only after the commit. The catenary's commit is in flight while the pantograph commits and
+    answers the next head response."""
+
+    roles = ("catenary", pi.ROLE)
+
+    def __init__(self, node, executor, s, timeout_s: float, startup_timeout_s: float,
+                 run_token: str = ""):
+        self.roofs = [Roof(s, i) for i in range(len(s.train))]
+        self.fixed_roof = s.vehicle_track is None
+        self._predicted = None  # (z0, c) of the step being coupled, in the node's datum
+        self._head_pending = None  # t of a HEAD request in flight
+        self._z_wire = None
+        self.head_mismatch = []  # |z_head reached - (z0 + c fc)| [m], per step (largest)
+        super().__init__(node, executor, s, timeout_s, startup_timeout_s, run_token)
+        self.answers = self.ready[pi.ROLE].get("answers", "iterate")
+        self.iterate = self.answers == "iterate"
+
+    def _on_ready(self, role, m) -> None:
+        if role != pi.ROLE:
+            return super()._on_ready(role, m)
+        try:  # a node of another maker: no run token, and its message is checked here
+            doc = json.loads(m.data)
+            error = pi.ready_error(doc, self.n) if isinstance(doc, dict) else "not an object"
+        except ValueError as e:
+            doc, error = None, f"not JSON ({e})"
+        if error is not None:
+            self.refused = f"the pantograph node's ready message was refused: {error}"
+        else:
+            self.ready[role] = doc
+
+    def start(self):
+        c, p = self.ready["catenary"], self.ready[pi.ROLE]
+        self.n_supports = len(c["layout"]["support_x"])
+        self.head_offsets = np.array([
+            head_offset(self.s, z, f, h)
+            for z, f, h in zip(c["z_wire0"], p["static_force"], p["head_z0"])])
+        states = [r.state() for r in self.roofs]
+        return Initial(layout_from_json(c["layout"]), c["n_dof"], c["n_unknowns"],
+                       np.array(p["static_force"], float),
+                       self.head_offsets + np.array(p["head_z0"], float),
+                       np.array(c["z_wire0"]), None if states[0] is None else states)
+
+    def _roof_motion(self, t_next) -> list[float]:
+        z, v = zip(*(r.motion(t_next) for r in self.roofs))
+        return [*z, *v]
+
+    def head_response(self, t_next):
+        n, k = self.n, self._step(t_next)
+        if self._next_head is not None and self._next_head[0] == t_next:
+            z0, c = self._next_head[1:]
+        else:
+            if self._head_pending != t_next:  # step 1 (or after anything unusual): ask
+                self._send(pi.ROLE, k, HEAD, (t_next, *self.x[k], *self._roof_motion(t_next)))
+            out = self._receive((pi.ROLE,), k, HEAD)[pi.ROLE]
+            z0, c = out[:n].copy(), out[n:2 * n].copy()
+        self._next_head = self._head_pending = None
+        self._predicted = (z0, c)
+        return self.head_offsets + z0, c
+
+    def catenary_trial_impedance(self, t_next, x_contact, z_head0, c_head, stiffness):
+        z_wire, C, fc = super().catenary_trial_impedance(t_next, x_contact, z_head0, c_head,
+                                                         stiffness)
+        self._z_wire = z_wire
+        return z_wire, C, fc
+
+    def catenary_trial(self, t_next, contact_force, x_contact):
+        z_wire, C = super().catenary_trial(t_next, contact_force, x_contact)
+        self._z_wire = z_wire
+        return z_wire, C
+
+    def commit(self, t_next: float, contact_force: np.ndarray, geometry: bool):
+        k = self._step(t_next)
+        self.commits += 1
+        n = self.n
+        t_after = (k + 1) * self.dt  # exactly as the loop computes the next step's time
+        more = k + 1 < self.x.shape[0]
+        self._send("catenary", k, COMMIT, (1.0 if geometry else 0.0,))
+        fc = [float(f) for f in contact_force]
+        states = [r.commit() for r in self.roofs]
+        # one exchange when the roof's next motion is known before the commit's answer: a
+        # fixed roof, or a node that answers once (which then lets the vehicle lag a step more)
+        ahead = more and (self.fixed_roof or not self.iterate)
+        if ahead:
+            self._send(pi.ROLE, k, COMMIT_NEXT, (t_next, *fc, *self._z_wire, t_after,
+                                                 *self.x[k + 1], *self._roof_motion(t_after)))
+            pan = self._receive((pi.ROLE,), k, COMMIT_NEXT, count=False)[pi.ROLE]
+        else:
+            self._send(pi.ROLE, k, COMMIT, (t_next, *fc, *self._z_wire))
+            pan = self._receive((pi.ROLE,), k, COMMIT, count=False)[pi.ROLE]
+        z_head, forces = pan[:n], pan[n:2 * n]
+        z0, c = self._predicted
+        self.head_mismatch.append(float(np.max(np.abs(z_head - (z0 + c * contact_force)))))
+        for r, f in zip(self.roofs, forces):
+            r.force = float(f)
+        if ahead:
+            self._next_head = (t_after, pan[2 * n:3 * n].copy(), pan[3 * n:4 * n].copy())
+        elif more:  # the next head response, under the force just committed, in flight
+            self._send(pi.ROLE, k + 1, HEAD, (t_after, *self.x[k + 1],
+                                              *self._roof_motion(t_after)))
+            self._head_pending = t_after
+        cat = self._receive(("catenary",), k, COMMIT)["catenary"]
+        m = self.n_supports
+        uplift = cat[:m].copy()
+        self._newton = (int(cat[m]), int(cat[m + 1]), int(cat[m + 2]))
+        nodes = cat[m + 3:].reshape(-1, 3).copy() if geometry else None
+        if self.clock.get_subscription_count():
+            self.clock.publish(_clock(t_next))
+        return uplift, None if states[0] is None else states, nodes
+
+    def interface_report(self) -> dict:
+        """What the run accepted from the pantograph node (graph.json, stats.json)."""
+        h = np.array(self.head_mismatch) if self.head_mismatch else np.zeros(1)
+        p = self.ready[pi.ROLE] or {}
+        return dict(interface=pi.INTERFACE, name=p.get("name", ""), answers=self.answers,
+                    head_mismatch_max_m=float(h.max()), head_mismatch_mean_m=float(h.mean()))
 
 
 class _Goodbye:
@@ -336,6 +473,14 @@ class _Goodbye:
         self.link.stop()
 
 
+def _banner(link) -> str:
+    if isinstance(link, ExternalTransport):
+        name = link.ready[pi.ROLE].get("name") or "an external node"
+        return (f"  graph            catenary and coupler nodes, the pantograph {name} "
+                f"({pi.INTERFACE}, answers {link.answers})")
+    return "  graph            catenary, vehicle_track and coupler nodes over ROS 2 topics"
+
+
 def _clock(t: float) -> Clock:
     m = Clock()
     ns = int(round(t * 1e9))
@@ -352,6 +497,7 @@ def main(argv: list[str] | None = None) -> int:
         node.declare_parameter("out", "")
         node.declare_parameter("quiet", False)
         node.declare_parameter("run_args", nc.Parameter.Type.STRING_ARRAY)
+        node.declare_parameter("pantograph", "built-in")
         try:
             run_args = list(node.get_parameter("run_args").value)
         except nc.rclpy.exceptions.ParameterUninitializedException:
@@ -369,9 +515,14 @@ def main(argv: list[str] | None = None) -> int:
         except OSError as e:
             nc.error("coupler", f"cannot create the output directory: {e}")
             return nc.EXIT_USAGE
+        external = node.get_parameter("pantograph").value == "external"
+        if external and not node.get_parameter("quiet").value:
+            print(f"railcat: waiting up to {p['startup_timeout_s']:g} s for a pantograph node "
+                  f"on {topic(pi.ROLE, 'ready')} (interface {pi.INTERFACE}, ROS_DOMAIN_ID "
+                  f"{os.environ.get('ROS_DOMAIN_ID', '0')})", file=sys.stderr, flush=True)
         try:
-            link = RosTransport(node, executor, s, p["timeout_s"], p["startup_timeout_s"],
-                                p["run_token"])
+            link = (ExternalTransport if external else RosTransport)(
+                node, executor, s, p["timeout_s"], p["startup_timeout_s"], p["run_token"])
         except PartnerLost as e:
             nc.error("coupler", str(e))
             return nc.EXIT_FAILED
@@ -379,15 +530,14 @@ def main(argv: list[str] | None = None) -> int:
             status = run_and_report(s, out, p["overrides"],
                                     quiet=node.get_parameter("quiet").value, link=link,
                                     observers=[_Goodbye(link), *observers],
-                                    banner="  graph            catenary, vehicle_track and "
-                                           "coupler nodes over ROS 2 topics")
+                                    banner=_banner(link))
         except (ScenarioError, UsageError) as e:  # e.g. a recording that cannot be opened
             link.stop()
             nc.error("coupler", str(e))
             return nc.EXIT_USAGE
         saw = link.stop()
         _write_graph_info(out, link, saw)
-        lost = [r for r in ROLES if saw[r] is not None and saw[r] != link.seq[r]]
+        lost = [r for r in link.roles if saw[r] is not None and saw[r] != link.seq[r]]
         if lost:
             nc.error("coupler", "; ".join(
                 f"the {r} node saw {saw[r]} requests, {link.seq[r]} were sent"
@@ -425,8 +575,10 @@ def _write_graph_info(out: Path, link: RosTransport, saw: dict) -> None:
                # wall time each partner spent answering (its subsystem's calls; of it, waiting
                # for a peer's reply) and publishing
                partner_times=link.partner_times,
-               requests_sent={r: link.seq[r] for r in ROLES},
+               requests_sent={r: link.seq[r] for r in link.roles},
                requests_seen_by_partner=saw)
+    if isinstance(link, ExternalTransport):
+        doc["pantograph_interface"] = link.interface_report()
     (out / "graph.json").write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
 
 

@@ -4,7 +4,11 @@ The nodes run on a ROS_DOMAIN_ID of their own (a free one unless ``--ros-domain`
 a lock file under the system's temporary directory keeps two runs on one machine apart) with
 ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` unless ``--ros-discovery`` says otherwise, and a
 random run token that the coupler checks in the partners' ready messages. Their parameters go
-in one ``ros__parameters`` file, as ``ros_ws/params/railcat.yaml``.
+in one ``ros__parameters`` file, as ``ros_ws/params/railcat.yaml``. With ``--pantograph
+external`` the vehicle_track node is not started: the coupler waits for a pantograph node of the
+open interface started by the user, so the domain and the discovery range are the
+environment's (unless ``--ros-domain`` / ``--ros-discovery`` say otherwise), where that node
+can find them.
 
 The coupler reports like the in-process run. When it has finished the partners exit on its stop
 message; a partner that dies makes the coupler stop within ``--partner-timeout`` naming it
@@ -49,24 +53,42 @@ _PR_SET_PDEATHSIG = 1
 
 
 def run_graph(args, s, out: Path) -> int:
-    domain, lock = _claim_domain(args.ros_domain)
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain),
-               ROS_AUTOMATIC_DISCOVERY_RANGE=args.ros_discovery)
+    external = getattr(args, "pantograph", "built-in") == "external"
+    requested, discovery = args.ros_domain, args.ros_discovery
+    if external:  # a node started elsewhere must find the run: the environment's settings
+        if requested is None:
+            requested = _environment_domain()
+        discovery = discovery or os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE")
+    domain, lock = _claim_domain(requested)
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = discovery or ("SUBNET" if external else "LOCALHOST")
     common = dict(scenario=str(Path(s.source_path).resolve()), overrides=list(args.overrides),
                   run_token=secrets.token_hex(8), timeout_s=float(args.partner_timeout),
-                  startup_timeout_s=nc.DEFAULT_STARTUP_TIMEOUT_S)
-    params = {name: {"ros__parameters": copy.deepcopy(common)} for name in MODULES}
+                  startup_timeout_s=float(getattr(args, "startup_timeout",
+                                                  nc.DEFAULT_STARTUP_TIMEOUT_S)))
+    names = [n for n in MODULES if not (external and n == "vehicle_track")]
+    params = {name: {"ros__parameters": copy.deepcopy(common)} for name in names}
     params["coupler"]["ros__parameters"].update(
-        out=str(out.resolve()), quiet=bool(args.quiet), run_args=_observer_argv(args))
+        out=str(out.resolve()), quiet=bool(args.quiet), run_args=_observer_argv(args),
+        pantograph="external" if external else "built-in")
     for doc in params.values():  # an empty list has no ROS type: leave the parameter unset
         doc["ros__parameters"] = {k: v for k, v in doc["ros__parameters"].items() if v != []}
     with tempfile.TemporaryDirectory(prefix="railcat-graph-") as tmp:
         path = Path(tmp) / "params.yaml"
         path.write_text(yaml.safe_dump(params, sort_keys=False), encoding="utf-8")
         try:
-            return _Graph(env, path, args.partner_timeout, domain).run()
+            return _Graph(env, path, args.partner_timeout, domain, names).run()
         finally:
             lock.close()
+
+
+def _environment_domain() -> int:
+    text = os.environ.get("ROS_DOMAIN_ID", "").strip() or "0"
+    try:
+        return int(text)
+    except ValueError:
+        raise UsageError(f"ROS_DOMAIN_ID={text!r} in the environment: not a number; set it "
+                         "or pass --ros-domain") from None
 
 
 def _claim_domain(requested: int | None):
@@ -114,8 +136,10 @@ def _die_with_parent() -> None:
 
 
 class _Graph:
-    def __init__(self, env, params: Path, timeout: float, domain: int):
+    def __init__(self, env, params: Path, timeout: float, domain: int,
+                 names=tuple(MODULES)):
         self.env, self.params, self.timeout, self.domain = env, params, timeout, domain
+        self.names = [n for n in ("catenary", "vehicle_track", "coupler") if n in names]
         self.procs = {}
         self.interrupts = 0
         self.stopped_coupler = False  # stopped by us: a partner had died
@@ -140,7 +164,7 @@ class _Graph:
         previous = {sig: signal.signal(sig, self._on_sigint)
                     for sig in (signal.SIGINT, signal.SIGTERM)}
         try:
-            for name in ("catenary", "vehicle_track", "coupler"):
+            for name in self.names:
                 self._start(name)
             coupler = self.procs["coupler"]
             partner_gone = None

@@ -37,15 +37,27 @@ class _Stop(Exception):
     pass
 
 
-def serve(role: str, build, argv: list[str] | None = None) -> int:
-    """Run the partner node of ``role``; its exit status."""
+def serve(role: str, build, argv: list[str] | None = None, parameters: dict | None = None,
+          node_name: str | None = None) -> int:
+    """Run the partner node of ``role``; its exit status. ``parameters``: further node
+    parameters and their defaults, whose values go to ``build(scenario, values)``."""
     nc.init(argv)
     node = None
     try:
-        node = nc.Node(role)
+        node = nc.Node(node_name or role)
         p = nc.declare_run_parameters(node)
         try:
-            handler = build(nc.load(p))
+            if parameters is None:
+                handler = build(nc.load(p))
+            else:
+                values = {}
+                for k, v in parameters.items():
+                    try:
+                        values[k] = node.declare_parameter(k, v).value
+                    except nc.rclpy.exceptions.InvalidParameterTypeException as e:
+                        raise UsageError(f"parameter {k!r}: must be a {type(v).__name__} like "
+                                         f"{v!r} ({e})") from None
+                handler = build(nc.load(p), values)
         except (ScenarioError, UsageError) as e:
             nc.error(role, str(e))
             return nc.EXIT_USAGE

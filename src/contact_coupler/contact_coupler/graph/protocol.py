@@ -88,7 +88,7 @@ def next_trial_size(n: int) -> int:
     """Values of the trial in a COMMIT_NEXT reply for n pantographs."""
     return 1 + trial_inputs_size(n) + 2 * n + n * n
 # whose replies each role listens to besides its requests (see above)
-PEERS = {"catenary": ("vehicle_track",), "vehicle_track": ()}
+PEERS = {"catenary": ("vehicle_track",), "vehicle_track": (), "pantograph": ()}
 
 
 def listeners(role: str) -> int:
