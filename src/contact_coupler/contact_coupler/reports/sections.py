@@ -7,7 +7,7 @@ from __future__ import annotations
 import argparse
 import importlib
 
-MODULES = ("bench_graph", "bench_recording", "bench_sweep")
+MODULES = ("bench_graph", "bench_external", "bench_recording", "bench_sweep")
 
 
 def load(name: str):

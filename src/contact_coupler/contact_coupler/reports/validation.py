@@ -572,6 +572,8 @@ def main(argv=None) -> int:
     L += graph_section(quick=a.quick)
     from .double_check import section as double_section
     L += double_section(quick=a.quick, workers=a.workers)
+    from .external_check import section as external_section
+    L += external_section(quick=a.quick, img=img)
     a.out.write_text("\n".join(L) + "\n")
     raw = {":".join(map(str, k)): {kk: vv for kk, vv in r.items() if kk not in ("x", "fc")}
            for k, r in res.items()}
