@@ -2,9 +2,11 @@
 of railcat: a massless spring head (z = (F_static - fc) / k, the roof ignored).
 
     python fake_pantograph.py [--interface NAME] [--silent-after STEP] [--answers once]
+                              [--bad-reply-at STEP]
 
 ``--interface`` says another interface version in the ready message; ``--silent-after`` stops
-answering (the node stays alive) once a request for a later step arrives.
+answering (the node stays alive) once a request for a later step arrives; ``--bad-reply-at``
+answers that step's request with one value too few.
 """
 
 import argparse
@@ -31,6 +33,7 @@ def main() -> int:
     a.add_argument("--interface", default="railcat-pantograph/1")
     a.add_argument("--silent-after", type=int, default=None)
     a.add_argument("--answers", default="iterate")
+    a.add_argument("--bad-reply-at", type=int, default=None)
     args = a.parse_args()
     rclpy.init()
     node = rclpy.create_node("fake_pantograph")
@@ -60,6 +63,8 @@ def main() -> int:
             done[0] = True
         else:
             return
+        if step == args.bad_reply_at:
+            out = out[:-1]
         r = Float64MultiArray()
         r.data = array("d", [seq, step, kind, *out])
         reply.publish(r)

@@ -203,12 +203,29 @@ def test_a_node_that_stops_answering_is_named_and_the_outputs_written(tmp_path):
         node.communicate()
     assert r.returncode == 1, r.stderr
     assert "the pantograph node went silent" in r.stderr
-    assert "of step 301" in r.stderr
+    assert "no answer to COMMIT_NEXT of step 301" in r.stderr
     doc = json.loads((tmp_path / "stats.json").read_text())
     assert doc["failure"].startswith("partner lost: the pantograph node went silent")
     assert doc["run"]["steps"] == 300
     _, rows = _series(tmp_path / "timeseries.csv")
     assert len(rows) == 301
+
+
+def test_a_malformed_reply_stops_the_run_saying_what_was_wrong(tmp_path):
+    domain = _domain()
+    node = subprocess.Popen([sys.executable, FAKE, "--bad-reply-at", "50"], env=_env(domain),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        r = _run_external(domain, SHORT_LINE, [], tmp_path)
+    finally:
+        node.kill()
+        node.communicate()
+    assert r.returncode == 1, r.stderr
+    assert ("the pantograph node's reply to COMMIT_NEXT of step 50 has 3 values; "
+            "railcat-pantograph/1 wants 4 finite values") in r.stderr
+    assert "Traceback" not in r.stderr
+    doc = json.loads((tmp_path / "stats.json").read_text())
+    assert doc["run"]["steps"] == 49
 
 
 def test_no_node_stops_the_run_after_the_startup_timeout(tmp_path):

@@ -167,8 +167,8 @@ class RosTransport:
                     self._raise_partner_error(r, error)
                 if (rstep, rkind) != (step, kind):
                     raise PartnerLost(
-                        f"the {r} node answered {KIND_NAMES.get(rkind, rkind)} of step "
-                        f"{rstep} to {KIND_NAMES[kind]} of step {step}")
+                        f"the {r} node answered {self._kind_name(r, rkind)} of step "
+                        f"{rstep} to {self._kind_name(r, kind)} of step {step}")
                 out[r], self.label[r] = payload, error
             if len(out) == len(roles):
                 break
@@ -178,13 +178,16 @@ class RosTransport:
                 self.lost.update(silent)
                 raise PartnerLost(
                     f"the {' and '.join(silent)} node went silent: no answer to "
-                    f"{KIND_NAMES[kind]} of step {step} (t = {step * self.dt:.4f} s) within "
+                    f"{self._kind_name(silent[0], kind)} of step {step} (t = {step * self.dt:.4f} s) within "
                     f"{limit:g} s")
             self.inbox.wait(min(0.05, max(limit - waited, 0.0)))
         if count:
             self.exchanges += 1
         self.exchange_s += time.monotonic() - t0
         return out
+
+    def _kind_name(self, role: str, kind: int) -> str:
+        return KIND_NAMES.get(kind, str(kind))
 
     def _raise_partner_error(self, role, error: str):
         name, _, text = (error or "").partition(": ")
@@ -364,6 +367,21 @@ class ExternalTransport(RosTransport):
         else:
             self.ready[role] = doc
 
+    def _kind_name(self, role: str, kind: int) -> str:
+        if role == pi.ROLE:  # the interface's own names (docs/pantograph-interface.md)
+            return pi.KIND_NAMES.get(kind, str(kind))
+        return super()._kind_name(role, kind)
+
+    def _checked(self, payload, step: int, kind: int):
+        """A reply's payload with the interface's number of values, finite, or PartnerLost."""
+        want = pi.reply_size(kind, self.n)
+        if payload.size != want or not np.all(np.isfinite(payload)):
+            raise PartnerLost(
+                f"the pantograph node's reply to {pi.KIND_NAMES[kind]} of step {step} has "
+                f"{payload.size} values{'' if payload.size != want else ', not all finite'}; "
+                f"{pi.INTERFACE} wants {want} finite values (docs/pantograph-interface.md)")
+        return payload
+
     def start(self):
         c, p = self.ready["catenary"], self.ready[pi.ROLE]
         self.n_supports = len(c["layout"]["support_x"])
@@ -387,7 +405,7 @@ class ExternalTransport(RosTransport):
         else:
             if self._head_pending != t_next:  # step 1 (or after anything unusual): ask
                 self._send(pi.ROLE, k, HEAD, (t_next, *self.x[k], *self._roof_motion(t_next)))
-            out = self._receive((pi.ROLE,), k, HEAD)[pi.ROLE]
+            out = self._checked(self._receive((pi.ROLE,), k, HEAD)[pi.ROLE], k, HEAD)
             z0, c = out[:n].copy(), out[n:2 * n].copy()
         self._next_head = self._head_pending = None
         self._predicted = (z0, c)
@@ -419,10 +437,12 @@ class ExternalTransport(RosTransport):
         if ahead:
             self._send(pi.ROLE, k, COMMIT_NEXT, (t_next, *fc, *self._z_wire, t_after,
                                                  *self.x[k + 1], *self._roof_motion(t_after)))
-            pan = self._receive((pi.ROLE,), k, COMMIT_NEXT, count=False)[pi.ROLE]
+            pan = self._checked(self._receive((pi.ROLE,), k, COMMIT_NEXT, count=False)[pi.ROLE],
+                                k, COMMIT_NEXT)
         else:
             self._send(pi.ROLE, k, COMMIT, (t_next, *fc, *self._z_wire))
-            pan = self._receive((pi.ROLE,), k, COMMIT, count=False)[pi.ROLE]
+            pan = self._checked(self._receive((pi.ROLE,), k, COMMIT, count=False)[pi.ROLE],
+                                k, COMMIT)
         z_head, forces = pan[:n], pan[n:2 * n]
         z0, c = self._predicted
         self.head_mismatch.append(float(np.max(np.abs(z_head - (z0 + c * contact_force)))))

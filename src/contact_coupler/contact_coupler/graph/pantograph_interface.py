@@ -57,12 +57,17 @@ node whose interface or count differs, naming both.
 
 from __future__ import annotations
 
-from .protocol import COMMIT, COMMIT_NEXT, HEAD
+from .protocol import COMMIT, COMMIT_NEXT, HEAD, STOP
 
 INTERFACE = "railcat-pantograph/1"
 ROLE = "pantograph"
 ANSWERS = ("iterate", "once")
-KINDS = (HEAD, COMMIT, COMMIT_NEXT)
+KIND_NAMES = {HEAD: "HEAD", COMMIT: "COMMIT", COMMIT_NEXT: "COMMIT_NEXT", STOP: "STOP"}
+
+
+def reply_size(kind: int, n: int) -> int:
+    """Values in the payload of a reply to ``kind`` for n pantographs (the table above)."""
+    return {HEAD: 2 * n, COMMIT: 2 * n, COMMIT_NEXT: 4 * n}[kind]
 
 
 def ready_error(doc: dict, n: int) -> str | None:
