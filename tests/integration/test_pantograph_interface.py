@@ -9,6 +9,7 @@ it with localhost-only discovery, as a user would in a second shell.
 import csv
 import json
 import os
+import re
 import subprocess
 import sys
 import time
@@ -23,7 +24,7 @@ SHORT_LINE = str(REPO / "tests" / "data" / "short-line.yaml")
 FAKE = str(Path(__file__).with_name("fake_pantograph.py"))
 # two spans of seed-300 with the vehicle and track (the roof moves), ~2300 steps
 SEED = ["simulation.end_position=96.0", "evaluation.first_span=2", "evaluation.last_span=2"]
-TIMEOUT_S = 2.0
+TIMEOUT_S = 5.0  # --partner-timeout of the silent node: its detection, not a loaded core
 
 
 def _domain() -> int:
@@ -145,12 +146,13 @@ def test_a_node_that_answers_once_closes_each_step_with_the_impedance_trial(tmp_
     first head response and the goodbye. With a coupling tolerance below round-off the
     impedance trial fails its check now and then: the in-process run (which iterates) then
     diverges after about 110 steps (test_graph's Newton fallback case), the once-per-step run
-    completes, one coupling iteration a step, and reports the mismatch it accepted."""
+    completes, one coupling iteration a step, reports the mismatch it accepted and records
+    as the built-in pantograph's run does."""
     domain = _domain()
     node = subprocess.Popen([sys.executable, FAKE, "--answers", "once"], env=_env(domain),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     tight = ["simulation.coupling.tolerance=1.0e-16"]
-    r = _run_external(domain, SHORT_LINE, tight, tmp_path, quiet=False)
+    r = _run_external(domain, SHORT_LINE, tight, tmp_path, ["--record"], quiet=False)
     code, err = _finish(node)
     assert r.returncode == 0, r.stderr
     assert code == 0, err
@@ -167,6 +169,12 @@ def test_a_node_that_answers_once_closes_each_step_with_the_impedance_trial(tmp_
     assert run["pantograph_head_mismatch_max_m"] < 1e-12
     assert ("pantograph node fake_pantograph (answers once): coupling mismatch accepted "
             "largest") in r.stderr
+    # the recording as with the built-in pantograph: a sample of each per step and at t = 0
+    from rosbags.rosbag2 import Reader
+    with Reader(tmp_path / "recordings" / "short-line") as bag:
+        counts = {c.topic: c.msgcount for c in bag.connections}
+    for name in ("/contact/force", "/pantograph/head_z", "/contact/wire_z"):
+        assert counts[name] == steps + 1, name
     inproc = subprocess.run([RAILCAT, "run", SHORT_LINE, *_sets(tight), "--quiet", "--out",
                              str(tmp_path / "inproc")], capture_output=True, text=True,
                             timeout=600)
@@ -229,9 +237,14 @@ def test_a_malformed_reply_stops_the_run_saying_what_was_wrong(tmp_path):
 
 
 def test_no_node_stops_the_run_after_the_startup_timeout(tmp_path):
-    r = _run_external(_domain(), SHORT_LINE, [], tmp_path, ["--startup-timeout", "3"])
+    """The pantograph node is named; so is the catenary node should it not have started
+    within the timeout either (on loaded cores its start took more than 3 s)."""
+    t0 = time.monotonic()
+    r = _run_external(_domain(), SHORT_LINE, [], tmp_path, ["--startup-timeout", "15"])
     assert r.returncode == 1
-    assert "the pantograph node did not become ready within 3 s" in r.stderr
+    assert time.monotonic() - t0 >= 15.0
+    assert re.search(r"the (catenary and )?pantograph nodes? did not become ready within 15 s",
+                     r.stderr), r.stderr
     assert "Traceback" not in r.stderr
 
 
