@@ -208,15 +208,23 @@ class RosTransport:
     # --- the coupling's transport ---------------------------------------------------------
 
     def start(self):
-        c, v = self.ready["catenary"], self.ready["vehicle_track"]
+        v = self.ready["vehicle_track"]
+        return self._initial(v, None if v["vehicle"] is None else
+                             [unflatten(x) for x in v["vehicle"]])
+
+    def _initial(self, pantographs: dict, vehicle) -> Initial:
+        """The state at t = 0 from the catenary's ready message and the pantographs' side
+        (``static_force`` and ``head_z0`` per pantograph)."""
+        c = self.ready["catenary"]
         self.n_supports = len(c["layout"]["support_x"])
         self.head_offsets = np.array([
             head_offset(self.s, z, f, h)
-            for z, f, h in zip(c["z_wire0"], v["static_force"], v["head_z0"])])
+            for z, f, h in zip(c["z_wire0"], pantographs["static_force"],
+                               pantographs["head_z0"])])
         return Initial(layout_from_json(c["layout"]), c["n_dof"], c["n_unknowns"],
-                       np.array(v["static_force"]),
-                       self.head_offsets + np.array(v["head_z0"]), np.array(c["z_wire0"]),
-                       None if v["vehicle"] is None else [unflatten(x) for x in v["vehicle"]])
+                       np.array(pantographs["static_force"], float),
+                       self.head_offsets + np.array(pantographs["head_z0"], float),
+                       np.array(c["z_wire0"]), vehicle)
 
     def head_response(self, t_next):
         n = self.n
@@ -349,7 +357,9 @@ class ExternalTransport(RosTransport):
         self._predicted = None  # (z0, c) of the step being coupled, in the node's datum
         self._head_pending = None  # t of a HEAD request in flight
         self._z_wire = None
-        self.head_mismatch = []  # |z_head reached - (z0 + c fc)| [m], per step (largest)
+        # |z_head reached - (z0 + c fc)| [m], the largest of a step: the largest, the sum, steps
+        self.head_mismatch_max = self.head_mismatch_sum = 0.0
+        self.head_mismatch_n = 0
         super().__init__(node, executor, s, timeout_s, startup_timeout_s, run_token)
         self.answers = self.ready[pi.ROLE].get("answers", "iterate")
         self.iterate = self.answers == "iterate"
@@ -383,16 +393,8 @@ class ExternalTransport(RosTransport):
         return payload
 
     def start(self):
-        c, p = self.ready["catenary"], self.ready[pi.ROLE]
-        self.n_supports = len(c["layout"]["support_x"])
-        self.head_offsets = np.array([
-            head_offset(self.s, z, f, h)
-            for z, f, h in zip(c["z_wire0"], p["static_force"], p["head_z0"])])
         states = [r.state() for r in self.roofs]
-        return Initial(layout_from_json(c["layout"]), c["n_dof"], c["n_unknowns"],
-                       np.array(p["static_force"], float),
-                       self.head_offsets + np.array(p["head_z0"], float),
-                       np.array(c["z_wire0"]), None if states[0] is None else states)
+        return self._initial(self.ready[pi.ROLE], None if states[0] is None else states)
 
     def _roof_motion(self, t_next) -> list[float]:
         z, v = zip(*(r.motion(t_next) for r in self.roofs))
@@ -445,7 +447,10 @@ class ExternalTransport(RosTransport):
                                 k, COMMIT)
         z_head, forces = pan[:n], pan[n:2 * n]
         z0, c = self._predicted
-        self.head_mismatch.append(float(np.max(np.abs(z_head - (z0 + c * contact_force)))))
+        miss = float(np.max(np.abs(z_head - (z0 + c * contact_force))))
+        self.head_mismatch_max = max(self.head_mismatch_max, miss)
+        self.head_mismatch_sum += miss
+        self.head_mismatch_n += 1
         for r, f in zip(self.roofs, forces):
             r.force = float(f)
         if ahead:
@@ -465,10 +470,10 @@ class ExternalTransport(RosTransport):
 
     def interface_report(self) -> dict:
         """What the run accepted from the pantograph node (graph.json, stats.json)."""
-        h = np.array(self.head_mismatch) if self.head_mismatch else np.zeros(1)
         p = self.ready[pi.ROLE] or {}
         return dict(interface=pi.INTERFACE, name=p.get("name", ""), answers=self.answers,
-                    head_mismatch_max_m=float(h.max()), head_mismatch_mean_m=float(h.mean()))
+                    head_mismatch_max_m=self.head_mismatch_max,
+                    head_mismatch_mean_m=self.head_mismatch_sum / max(self.head_mismatch_n, 1))
 
 
 class _Goodbye:
