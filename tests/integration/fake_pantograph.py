@@ -15,6 +15,7 @@ import sys
 from array import array
 
 import rclpy
+from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray, String
 
@@ -80,6 +81,8 @@ def main() -> int:
     try:
         while rclpy.ok() and not done[0]:
             rclpy.spin_once(node, timeout_sec=0.1)
+        # the goodbye is reliable only while its publisher lives: let it be acknowledged
+        reply.wait_for_all_acked(Duration(seconds=2.0))
     except KeyboardInterrupt:
         pass
     finally:
