@@ -241,6 +241,56 @@ def test_trial_does_not_commit_and_restore_reproduces_trials_exactly():
         np.testing.assert_array_equal(vt.checkpoint()[key], end[key])
 
 
+class CountingProfile:
+    """The dips of ``dips``, counting the calls of ``profile`` and, like a random profile,
+    refusing positions beyond ``end``."""
+
+    def __init__(self, end):
+        self.base, self.end, self.calls = dips(start=15.0), end, 0
+
+    def profile(self, x):
+        self.calls += 1
+        if np.max(x) > self.end:
+            raise ValueError(f"x: must be <= {self.end} m")
+        return self.base.profile(x)
+
+
+def test_look_ahead_of_the_wheel_positions_changes_nothing(monkeypatch):
+    """The rail heights of the steps ahead (``LOOKAHEAD``) give the numbers of a trial that
+    computes its own, float for float: with times k dt, repeated trials, a restore to an
+    earlier step, and a profile that ends before the look-ahead does (the last steps then
+    ask for their own)."""
+    from vehicle_track_sim.core import vehicle_track
+
+    def history(lookahead):
+        monkeypatch.setattr(vehicle_track, "LOOKAHEAD", lookahead)
+        irregularity = CountingProfile(
+            end=7.75 + max(SEED_VEHICLE.wheelset_offsets) + V300 * 700 * DT + 1e-9)
+        vt = VehicleTrack(SEED_VEHICLE, SEED_TRACK, irregularity, V300, DT, 7.75, 2.0)
+        rows, saved = [], None
+        k = 1
+        while k <= 700:
+            vt.trial(k * DT, 5.0 * np.sin(0.05 * k))
+            if k % 7 == 0:  # a coupling iteration: the same step again, another force
+                vt.trial(k * DT, 5.0 * np.sin(0.05 * k) + 2.0)
+            vt.commit()
+            rows.append(np.concatenate((vt.wheel_rail_forces, vt.wheel_x,
+                                        vt.rail_z_under_wheels, vt.checkpoint()["X"])))
+            if k == 300 and saved is None:
+                saved = (vt.checkpoint(), len(rows))
+            elif k == 420 and saved is not None and len(rows) == 420:
+                vt.restore(saved[0])  # back to step 300: the next trials are of steps seen
+                k = 300
+            k += 1
+        return np.array(rows), irregularity.calls
+
+    ahead, calls_ahead = history(vehicle_track.LOOKAHEAD)
+    alone, calls_alone = history(1)
+    np.testing.assert_array_equal(ahead, alone)
+    assert calls_alone > 800  # one call a step (the dips are read at each trial's time)
+    assert calls_ahead < calls_alone / 4  # the look-ahead served most steps
+
+
 def test_readouts_after_restore_show_the_committed_state():
     vt = VehicleTrack(SEED_VEHICLE, SEED_TRACK, dips(start=12.0), V300, DT, 7.75, 0.0)
     run(vt, 10)

@@ -29,7 +29,12 @@ For the whole state X = (vehicle (10), track (n_dof)) with sub-step h:
 the Hertz law and contact loss need no iteration. One coupling step dt holds
 n_sub = ceil(dt / substep) sub-steps of h = dt / n_sub. They run in one compiled call
 (``kernels.substeps``, which spells out the equations as computed); ``trial`` evaluates the
-irregularity at the wheel positions of all of them beforehand, in one call of ``profile``.
+irregularity at the wheel positions of all of them beforehand. It does so for ``LOOKAHEAD``
+coupling steps at once, in one call of ``profile``, when the steps' times are k dt (as the
+coupler's are): the positions of a later step are those its own trial would compute, float for
+float (the same operations on the same numbers), so the look-ahead changes no result; a trial
+at other times computes its own. ``profile`` and the array set-up around it cost about as much
+as the sub-steps themselves when done for every step.
 
 Stability: for one mode x'' + 2 xi omega x' + omega^2 x = 0 the method is stable while
 omega h <= Omega_c(xi), with Omega_c(0) = 2 (1.64 at xi = 0.1, 0.83 at 0.5: the velocity is
@@ -62,6 +67,7 @@ from .track import Track, TrackParams
 from .vehicle import N_DOF as NV, Vehicle, VehicleParams
 
 STABILITY_SAFETY = 0.85  # stable_substep / modal estimate (module docstring)
+LOOKAHEAD = 256  # coupling steps whose wheel positions and rail heights are computed at once
 _WHEELSETS = slice(6, 10)
 
 
@@ -154,6 +160,7 @@ class VehicleTrack:
         self._state = dict(t=0.0, j0=self._j0, X=X, V=zero, A=zero.copy(), Ap=zero.copy())
         self._state.update(self._contact(self._state))
         self._view, self._pending = self._state, None
+        self._ahead = None  # wheel positions and rail heights of the steps ahead (_wheels)
 
         omega, xi = self._linearised_modes()
         self.highest_frequency = float(omega.max() / (2.0 * np.pi))  # Hz
@@ -250,10 +257,7 @@ class VehicleTrack:
             raise ValueError(f"t_next: must be t + dt = {s0['t'] + self.dt!r} s, "
                              f"got {t_next!r}")
         roof_force = _number("roof_force", roof_force)
-        t = s0["t"] + self._sub_t
-        t[-1] = t_next
-        xw = np.add.outer(self.x0 + self.speed * t, self._offsets)  # as _wheel_x(t)
-        r = np.ascontiguousarray(self.irregularity.profile(xw), dtype=float)
+        xw, r = self._wheels(s0["t"], t_next)
         X, V, A, Ap = s0["X"].copy(), s0["V"].copy(), s0["A"].copy(), s0["Ap"].copy()
         f, w = np.empty(4), np.empty(4)
         vehicle, track, contact, modes, work = self._kernel
@@ -263,6 +267,42 @@ class VehicleTrack:
                              xw=xw[-1])
         self._view = self._pending
         return self.roof_z, self.roof_v
+
+    def _wheels(self, t0: float, t_next: float) -> tuple[np.ndarray, np.ndarray]:
+        """(n_sub, 4) wheel positions [m] and irregularity heights [m] at the ends of the
+        sub-steps of the step t0 -> t_next: from the look-ahead if it holds this step (a
+        repeated trial included), else computed, with the next ``LOOKAHEAD`` steps if t_next
+        is k dt (module docstring): fewer if the profile refuses positions that far."""
+        ahead = self._ahead
+        if ahead is not None:
+            j = ahead["next"]
+            for i in (j, j - 1):
+                if 0 <= i < ahead["t1"].size and ahead["t0"][i] == t0 \
+                        and ahead["t1"][i] == t_next:
+                    ahead["next"] = i + 1
+                    return ahead["xw"][i], ahead["r"][i]
+        k = round(t_next / self.dt)
+        n = LOOKAHEAD if k * self.dt == t_next else 1
+        while n > 1:
+            try:
+                return self._look_ahead(t0, (k + np.arange(n)) * self.dt)
+            except ValueError:  # e.g. a random profile ends before the steps ahead: fewer
+                n //= 2
+        return self._look_ahead(t0, np.array([t_next]))
+
+    def _look_ahead(self, t0: float, t1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``_wheels`` of the steps from t0 to t1[0], t1[0] to t1[1], ..., kept for the
+        next trials; returns the first's."""
+        t0s = np.concatenate(([t0], t1[:-1]))
+        t = t0s[:, None] + self._sub_t
+        t[:, -1] = t1
+        xw = np.add.outer(self.x0 + self.speed * t, self._offsets)  # as _wheel_x(t)
+        r = np.ascontiguousarray(self.irregularity.profile(xw), dtype=float)
+        if r.shape != xw.shape:
+            raise ValueError(f"irregularity: profile(x) returned shape {r.shape} for x of "
+                             f"shape {xw.shape}; it must return one height per position")
+        self._ahead = dict(t0=t0s, t1=t1, xw=xw, r=r, next=1)
+        return xw[0], r[0]
 
     def commit(self) -> None:
         """Accept the last trial; move the track window if the car has passed its trigger."""
