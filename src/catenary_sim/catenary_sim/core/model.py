@@ -507,7 +507,7 @@ class Catenary:
         self._reach = int(max(np.max(np.abs(m.cable_J - m.cable_I)),
                               np.max(np.abs(m.drop_bot - m.drop_top), initial=0),
                               np.max(st_nodes.max(1) - st_nodes.min(1), initial=0)))
-        self._node_x = self.X_static[:, 0].copy()
+        self._node_x = self.X_static[:, 0].tolist()  # sorted: bisect, twice a step
         self._window_half = LOCAL_WINDOW
         self._window = None
         # committed dynamic state (displacement u = x - x_static)
@@ -617,9 +617,8 @@ class Catenary:
     def _window_nodes(self, x_contact: float) -> tuple[int, int]:
         """Nodes [n0, n1) of the window around ``x_contact``, rounded to ``WINDOW_QUANTUM``."""
         q_n, h = WINDOW_QUANTUM, self._window_half
-        n0 = int(np.searchsorted(self._node_x, x_contact - h)) // q_n * q_n
-        n1 = min(-(-int(np.searchsorted(self._node_x, x_contact + h)) // q_n) * q_n,
-                 self.n_nodes)
+        n0 = bisect.bisect_left(self._node_x, x_contact - h) // q_n * q_n
+        n1 = min(-(-bisect.bisect_left(self._node_x, x_contact + h) // q_n) * q_n, self.n_nodes)
         return n0, n1
 
     def _local_windows(self, x_contacts):
@@ -699,8 +698,10 @@ class Catenary:
         """``J0^-1 c`` of each contact (rows), c its weights on its two contact-wire nodes."""
         nodes = [n for a, b, _, _ in elements for n in (a, b)]
         units = self._unit_responses(nodes)
-        return np.array([lincomb(Na, units[2 * i], Nb, units[2 * i + 1])
-                         for i, (_, _, Na, Nb) in enumerate(elements)])
+        cZ = np.empty((len(elements), self.free.size))
+        for i, (_, _, Na, Nb) in enumerate(elements):
+            lincomb(Na, units[2 * i], Nb, units[2 * i + 1], cZ[i])
+        return cZ
 
     def _compliances(self, elements, cZ) -> np.ndarray:
         """d z_wire_i / d fc_j of the contact points for one step [m/N] (n_c, n_c)."""
@@ -804,7 +805,7 @@ class Catenary:
         self._trial = dict(t=t_next, x=x, v=v, a=a, F=F, N=N, r=r, fc=fc)
         self.iterations = it
         self.local_iterations = local
-        z = np.array([Na * x[za] + Nb * x[zb] for (za, zb), (Na, Nb) in zip(cz, cN)])
+        z = np.array([Na * x[3 * ca + 2] + Nb * x[3 * cb + 2] for ca, cb, Na, Nb in elements])
         return z, self._compliances(elements, cZ)
 
     @property

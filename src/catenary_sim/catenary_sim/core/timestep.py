@@ -227,9 +227,8 @@ def predict(x_n, v_n, a_n, a_prev, dt, beta, x):
 
 
 @njit(cache=True)
-def lincomb(a, x, b, y):
-    """``a x + b y`` as a new array."""
-    out = np.empty_like(x)
+def lincomb(a, x, b, y, out):
+    """``out = a x + b y``."""
     for i in range(x.size):
         out[i] = a * x[i] + b * y[i]
     return out
