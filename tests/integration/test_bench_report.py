@@ -102,6 +102,20 @@ def test_quick_bench_profiles_and_splits_the_newton_solve(quick_report):
     # at least the predictor's evaluation is global; the window is smaller than the line
     assert float(parts[0][1]) >= 1.0 and float(parts[1][2]) < float(parts[0][2])
     assert "## What is left between this and real time" in text
+    # the floor of the scheme: from the shares of the trials and the parts timed in the table
+    m = re.search(r"that was ([0-9.]+) % of its (\d+) trials \(in ([0-9.]+) % the first "
+                  r"increment was local.*?2 x (\d+) \+ (\d+) µs.*?take \*\*([0-9.]+) ms",
+                  text, re.S)
+    assert m, "the floor paragraph is missing"
+    global_share, _, local_share = (float(v) / 100 for v in (m[1], m[2], m[3]))
+    assert abs(global_share + local_share - 1.0) < 2e-3
+    residual_us, solve_us = float(m[4]), float(m[5])
+    # the least costs are at most the medians of the parts table (measured on copies)
+    assert 0 < residual_us <= 1.05 * float(parts[0][2]) and 0 < solve_us <= 1.05 * float(parts[2][2])
+    floor = (global_share * (2 * residual_us + solve_us) + local_share * residual_us) / 1e3
+    assert float(m[6]) == pytest.approx(floor, abs=2e-3)
+    # every trial that is not local at once evaluates the whole line twice at least
+    assert float(parts[0][1]) >= 2.0 - local_share - 0.01
 
 
 def test_quick_bench_sets_the_targets_beside_the_reference_code(quick_report):

@@ -460,7 +460,9 @@ def _components(s) -> dict:
     """The compiled parts of one Newton iteration, each timed ``COMPONENT_REPEATS`` times on
     the arguments of a trial captured 400 steps into a run of ``s`` (on copies, so that every
     repeat does the same work): the residual of the whole line at the predictor, of the window
-    around the pantograph, and the global and the window's banded solves [µs, medians]."""
+    around the pantograph, and the global and the window's banded solves [µs, medians]; the
+    least cost of the whole-line evaluation and solve (``*_least``) and the shares of the run's
+    trials that need them (``trial_shares``), for the floor of the scheme."""
     import numpy as np
 
     from catenary_sim.core import model, timestep
@@ -476,8 +478,9 @@ def _components(s) -> dict:
                                      tuple(b.copy() if isinstance(b, np.ndarray) else b
                                            for b in a) if isinstance(a, tuple) else a
                                      for a in args)
-        captured["calls"].append(1)
-        return original(*args)
+        out = original(*args)
+        captured["calls"].append((out[1], out[2]))  # evaluations, local ones
+        return out
 
     model.newton = capture
     try:
@@ -534,7 +537,70 @@ def _components(s) -> dict:
     times["evaluated_anew"] = int(fl[3][0])
     times["elements"] = int(F.shape[0])
     times["force_tol_N"] = float(ctl[0])
+    # the least a whole-line evaluation and solve cost: the evaluation repeated at one
+    # position (after the first, every cable element takes its one-step update, the cheapest
+    # path), the solve into an array of its own, no copies between repeats; the fastest repeat
+    xf, Ff, flf = copies()
+    timestep.residual(xf, state, out, cab, drop, lin, coef, contact, free, Ff, flf, R, N,
+                      (0, x.size, 0, nf), timestep.WHOLE)
+    into = np.empty(nf)
+    least = {"residual_global_least": lambda: timestep.residual(
+                 xf, state, out, cab, drop, lin, coef, contact, free, Ff, flf, R, N,
+                 (0, x.size, 0, nf), timestep.WHOLE),
+             "solve_global_least": lambda: timestep._solve_rows(fac[0], fac[1], y, into)}
+    for name, fn in least.items():
+        samples = []
+        for _ in range(COMPONENT_REPEATS):
+            t0 = time.perf_counter()
+            fn()
+            samples.append(time.perf_counter() - t0)
+        times[name] = 1e6 * min(samples)
+    times.update(trial_shares(captured["calls"]))
     return times
+
+
+def trial_shares(calls) -> dict:
+    """Of the trials ``calls`` = [(evaluations, local evaluations), ...] of a run (what
+    ``timestep.newton`` returns): how many, the share whose first increment was local (the
+    predictor within the tolerance outside the window: every increment local) and the share
+    that converged at the predictor (one evaluation, no increment)."""
+    import numpy as np
+
+    c = np.array(calls, dtype=float).reshape(-1, 2)
+    return {"trials": int(c.shape[0]),
+            "first_local_share": float(np.mean((c[:, 0] > 1) & (c[:, 1] == c[:, 0] - 1))),
+            "converged_at_predictor_share": float(np.mean(c[:, 0] == 1))}
+
+
+def _floor_lines(us: dict, dt: float) -> list[str]:
+    """What the scheme cannot go below on one core: the least cost of the whole-line parts
+    (``_components``) times how often a trial needs them at least."""
+    if "first_local_share" not in us:  # a report from before these were measured
+        return []
+    share = us["first_local_share"]  # these trials need one whole-line evaluation at least
+    res, solve = us["residual_global_least"], us["solve_global_least"]
+    floor = ((1.0 - share) * (2.0 * res + solve) + share * res) / 1e3
+    budget = 1e3 * dt
+    return [
+        f"A trial whose predictor leaves more than the tolerance outside the window needs at "
+        f"least two evaluations of the whole line's residual (at the predictor, and after the "
+        f"global solve has moved the line) and one global solve. In the profile run that was "
+        f"{100 * (1.0 - us['first_local_share']):.1f} % of its {us['trials']} trials (in "
+        f"{100 * us['first_local_share']:.1f} % the first increment was local, and in "
+        f"{100 * us['converged_at_predictor_share']:.1f} % the predictor itself was within the "
+        f"tolerance). Those parts at their least cost (an evaluation of the whole line with "
+        f"every cable element on its one-step update {res:.0f} µs, a global solve "
+        f"{solve:.0f} µs: the fastest of {COMPONENT_REPEATS} repeats on the captured trial, "
+        f"nothing copied between them), 2 x {res:.0f} + {solve:.0f} µs, and one evaluation "
+        f"for the others, take **{floor:.3f} ms of the {budget:.3f} ms** that a step may "
+        f"take in real time, on the mean over the trials: on one "
+        f"core this scheme cannot go above a real-time factor of {budget / floor:.2f} on this "
+        f"line, before the window's iterations, the Woodbury corrections, the pantograph and "
+        f"the Python around them. The same share bounds the Newton iterations: a mean of 1.5 "
+        f"per trial would need the predictor itself to converge in at least half of the "
+        f"trials.",
+        "",
+    ]
 
 
 def _qualified_names() -> dict[tuple[str, int, str], str]:
@@ -930,6 +996,7 @@ def _profile_lines(c: dict) -> list[str]:
         "",
         "## What is left between this and real time",
         "",
+        *_floor_lines(us, c["dt"]),
         f"On the captured state the predictor leaves {us['far_residual_N']:.3f} N of "
         f"out-of-balance force outside the window, against the tolerance of "
         f"{us['force_tol_N']:g} N, and {us['evaluated_anew']} of the {us['elements']} cable "
