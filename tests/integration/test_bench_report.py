@@ -141,3 +141,19 @@ def test_quick_bench_measures_the_cost_against_the_line_length(quick_report):
     unknowns = [int(r[2]) for r in rows]
     assert unknowns[1] > 1.8 * unknowns[0]  # twice the spans, about twice the unknowns
     assert "Least-squares lines: ms/step =" in text
+
+
+def test_quick_bench_times_the_vehicle_track_stepping_apart_from_its_start_up(quick_report):
+    _, text = quick_report
+    m = re.search(r"start-up \(construction.*?\) ([0-9.]+) s, then (\d+) steps in ([0-9.]+) s: "
+                  r"([0-9.]+) ms per coupling step, real-time factor \*\*([0-9.]+)\*\*.*?"
+                  r"With the start-up, ([0-9.]+) s simulated in ([0-9.]+) s \(real-time factor "
+                  r"([0-9.]+)\)", text, re.S)
+    assert m, "the vehicle-track paragraph is missing"
+    startup, steps, stepping, ms, rtf, sim, wall, rtf_all = (float(v) for v in m.groups())
+    dt = 0.5e-3  # seed-300-harmonic's time step
+    assert sim == pytest.approx((steps + 1) * dt, abs=0.01)
+    assert ms == pytest.approx(1e3 * stepping / steps, rel=0.02, abs=2e-3)
+    assert rtf == pytest.approx(1e3 * dt / ms, rel=0.03)
+    assert wall == pytest.approx(startup + stepping, abs=0.02)
+    assert rtf_all == pytest.approx(sim / wall, rel=0.03) and rtf_all < rtf

@@ -378,7 +378,10 @@ def _measure(name: str, overrides: dict, profile: bool) -> dict:
 
 def _measure_vehicle_track(name: str) -> dict:
     """The vehicle-track subsystem of scenario ``name`` alone over ``VT_DISTANCE``, stepped as
-    the coupler steps it (one trial and commit per coupling step, no roof force)."""
+    the coupler steps it (one trial and commit per coupling step, no roof force). The start-up
+    (construction and the first step, whose compiled call also initialises numba's compiler
+    target for the process, ~0.3 s, paid once per process however long the run) is timed
+    apart from the stepping of the other steps: the target is a cost per coupling step."""
     import resource
 
     from vehicle_track_sim.core.vehicle_track import VehicleTrack
@@ -392,16 +395,22 @@ def _measure_vehicle_track(name: str) -> dict:
                       x0=-v.pantograph_position, pantograph_offset=v.pantograph_position,
                       substep=v.substep)
     steps = int(round(VT_DISTANCE / (s.speed * dt)))
-    for k in range(1, steps + 1):
+    vt.trial(dt)
+    vt.commit()
+    wall1, cpu1 = time.perf_counter(), time.process_time()
+    for k in range(2, steps + 1):
         vt.trial(k * dt)
         vt.commit()
-    wall, cpu_s = time.perf_counter() - wall0, time.process_time() - cpu0
-    sim_s = steps * dt
+    wall2, cpu2 = time.perf_counter(), time.process_time()
+    stepped_s, stepping_s = (steps - 1) * dt, wall2 - wall1
     return {"scenario": s.name, "overrides": {}, "stretch_m": [0.0, VT_DISTANCE], "dt": dt,
-            "run": dict(sim_s=sim_s, wall_s=wall, rtf=sim_s / wall, steps=steps,
-                        ms_per_step=1e3 * wall / steps, substep=v.substep,
+            "run": dict(sim_s=steps * dt, wall_s=wall2 - wall0, steps=steps,
+                        startup_s=wall1 - wall0, stepping_s=stepping_s,
+                        rtf=stepped_s / stepping_s, cpu_rtf=stepped_s / (cpu2 - cpu1),
+                        rtf_with_startup=steps * dt / (wall2 - wall0),
+                        ms_per_step=1e3 * stepping_s / (steps - 1), substep=v.substep,
                         n_dof=vt.n_dof),
-            "failure": None, "cpu_s": cpu_s, "source": _loaded_source(),
+            "failure": None, "cpu_s": cpu2 - cpu0, "source": _loaded_source(),
             "cpus": sorted(os.sched_getaffinity(0)),
             "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
 
@@ -795,10 +804,16 @@ def _vehicle_track_lines(vt: dict, cases: list[dict]) -> list[str]:
              f"The vehicle-track subsystem of `{vt['scenario']}` alone (10-DOF vehicle on the "
              f"moving track window, {r['n_dof']} DOFs, Zhai's explicit method in sub-steps of "
              f"{1e6 * r['substep']:.0f} µs inside coupling steps of {1e3 * vt['dt']:.1f} ms), "
-             f"{VT_DISTANCE:g} m at 300 km/h, alone on core {vt['cpus'][0]}: {r['sim_s']:.2f} s "
-             f"simulated in {r['wall_s']:.2f} s, {r['ms_per_step']:.3f} ms per coupling step, "
-             f"real-time factor **{r['rtf']:.2f}** ({_cpu_rtf(vt):.2f} on CPU time); target "
-             f">= {VT_TARGET_RTF:g}: **{'target met' if r['rtf'] >= VT_TARGET_RTF else 'below target'}**."]
+             f"{VT_DISTANCE:g} m at 300 km/h, alone on core {vt['cpus'][0]}: the start-up "
+             f"(construction, and the first step, whose compiled call initialises numba for "
+             f"the process) {r['startup_s']:.2f} s, then {r['steps'] - 1} steps in "
+             f"{r['stepping_s']:.2f} s: {r['ms_per_step']:.3f} ms per coupling step, real-time "
+             f"factor **{r['rtf']:.2f}** ({r['cpu_rtf']:.2f} on CPU time); target "
+             f">= {VT_TARGET_RTF:g} on the cost per coupling step: "
+             f"**{'target met' if r['rtf'] >= VT_TARGET_RTF else 'below target'}**. With the "
+             f"start-up, {r['sim_s']:.2f} s simulated in {r['wall_s']:.2f} s (real-time factor "
+             f"{r['rtf_with_startup']:.2f}): the start-up is paid once per process, in a "
+             f"coupled run together with the catenary's."]
     coupled = [c for c in cases if c["scenario"] == COUPLED_SCENARIO and not c["overrides"]]
     if coupled:
         c = coupled[0]["run"]
@@ -859,7 +874,7 @@ def _reference_lines(cases: list[dict], reference: tuple[list[dict], str],
         main_case)
     if vt is not None:
         lines.append(f"| vehicle-track alone (`{vt['scenario']}`): real-time factor >= "
-                     f"{VT_TARGET_RTF:g} | - | {vt['run']['rtf']:.2f} | - "
+                     f"{VT_TARGET_RTF:g} (stepping) | - | {vt['run']['rtf']:.2f} | - "
                      f"| {_met(vt['run']['rtf'] >= VT_TARGET_RTF)} |")
     lines += ["| with the second core: real-time factor >= 2 (stretch) | - | not attempted "
               "| - | **not met** |", ""]
