@@ -96,6 +96,10 @@ MAX_PARALLEL = 2
 FULL_CORE_SHARE = 0.95  # CPU time / wall time of a child below which its core was shared
 PROFILE_TOP = 12
 COMPONENT_REPEATS = 30  # timings of each compiled part on the captured state
+# the least cost of the whole-line parts: the fastest of LEAST_REPEATS calls in each of
+# LEAST_ROUNDS rounds a second apart (a neighbour's burst on the shared caches inflates a
+# round, and a floor must not be inflated)
+LEAST_REPEATS, LEAST_ROUNDS = 100, 5
 
 _CHILD_BOOT = ("import os, sys; os.sched_setaffinity(0, {int(sys.argv[1])}); "
                "from contact_coupler.reports.bench import _child; _child(sys.argv[2])")
@@ -557,13 +561,16 @@ def _components(s) -> dict:
                  xf, state, out, cab, drop, lin, coef, contact, free, Ff, flf, R, N,
                  (0, x.size, 0, nf), timestep.WHOLE),
              "solve_global_least": lambda: timestep._solve_rows(fac[0], fac[1], y, into)}
-    for name, fn in least.items():
-        samples = []
-        for _ in range(COMPONENT_REPEATS):
-            t0 = time.perf_counter()
-            fn()
-            samples.append(time.perf_counter() - t0)
-        times[name] = 1e6 * min(samples)
+    best = dict.fromkeys(least, float("inf"))
+    for round_ in range(LEAST_ROUNDS):
+        if round_:
+            time.sleep(1.0)
+        for name, fn in least.items():
+            for _ in range(LEAST_REPEATS):
+                t0 = time.perf_counter()
+                fn()
+                best[name] = min(best[name], time.perf_counter() - t0)
+    times.update({name: 1e6 * b for name, b in best.items()})
     times.update(trial_shares(captured["calls"]))
     return times
 
@@ -581,9 +588,10 @@ def trial_shares(calls) -> dict:
             "converged_at_predictor_share": float(np.mean(c[:, 0] == 1))}
 
 
-def _floor_lines(us: dict, dt: float) -> list[str]:
+def _floor_lines(us: dict, dt: float, plain_ms: float) -> list[str]:
     """What the scheme cannot go below on one core: the least cost of the whole-line parts
-    (``_components``) times how often a trial needs them at least."""
+    (``_components``) times how often a trial needs them at least; beside the plain run's
+    step (``plain_ms``), which must cost more than that floor."""
     if "first_local_share" not in us:  # a report from before these were measured
         return []
     share = us["first_local_share"]  # these trials need one whole-line evaluation at least
@@ -599,10 +607,11 @@ def _floor_lines(us: dict, dt: float) -> list[str]:
         f"{100 * us['converged_at_predictor_share']:.1f} % the predictor itself was within the "
         f"tolerance). Those parts at their least cost (an evaluation of the whole line with "
         f"every cable element on its one-step update {res:.0f} µs, a global solve "
-        f"{solve:.0f} µs: the fastest of {COMPONENT_REPEATS} repeats on the captured trial, "
-        f"nothing copied between them), 2 x {res:.0f} + {solve:.0f} µs, and one evaluation "
-        f"for the others, take **{floor:.3f} ms of the {budget:.3f} ms** that a step may "
-        f"take in real time, on the mean over the trials: on one "
+        f"{solve:.0f} µs: the fastest of {LEAST_ROUNDS} x {LEAST_REPEATS} calls on the "
+        f"captured trial, nothing copied between them), 2 x {res:.0f} + {solve:.0f} µs, and one "
+        f"evaluation for the others, take **{floor:.3f} ms of the {budget:.3f} ms** that a "
+        f"step may take in real time, on the mean over the trials (the whole step of the plain "
+        f"run of this stretch took {plain_ms:.3f} ms in the same child): on one "
         f"core this scheme cannot go above a real-time factor of {budget / floor:.2f} on this "
         f"line, before the window's iterations, the Woodbury corrections, the pantograph and "
         f"the Python around them. The same share bounds the Newton iterations: a mean of 1.5 "
@@ -1011,7 +1020,7 @@ def _profile_lines(c: dict) -> list[str]:
         "",
         "## What is left between this and real time",
         "",
-        *_floor_lines(us, c["dt"]),
+        *_floor_lines(us, c["dt"], ms),
         f"On the captured state the predictor leaves {us['far_residual_N']:.3f} N of "
         f"out-of-balance force outside the window, against the tolerance of "
         f"{us['force_tol_N']:g} N, and {us['evaluated_anew']} of the {us['elements']} cable "
