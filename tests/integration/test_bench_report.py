@@ -154,6 +154,7 @@ def test_quick_bench_times_the_vehicle_track_stepping_apart_from_its_start_up(qu
     dt = 0.5e-3  # seed-300-harmonic's time step
     assert sim == pytest.approx((steps + 1) * dt, abs=0.01)
     assert ms == pytest.approx(1e3 * stepping / steps, rel=0.02, abs=2e-3)
-    assert rtf == pytest.approx(1e3 * dt / ms, rel=0.03)
+    # ms is printed to 0.001 ms: its rounding alone moves dt / ms by up to 0.0005 / ms
+    assert rtf == pytest.approx(1e3 * dt / ms, rel=0.01 + 0.0005 / ms)
     assert wall == pytest.approx(startup + stepping, abs=0.02)
     assert rtf_all == pytest.approx(sim / wall, rel=0.03) and rtf_all < rtf
