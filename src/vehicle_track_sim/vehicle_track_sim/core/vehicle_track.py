@@ -296,7 +296,7 @@ class VehicleTrack:
         t0s = np.concatenate(([t0], t1[:-1]))
         t = t0s[:, None] + self._sub_t
         t[:, -1] = t1
-        xw = np.add.outer(self.x0 + self.speed * t, self._offsets)  # as _wheel_x(t)
+        xw = self._wheel_x(t)
         r = np.ascontiguousarray(self.irregularity.profile(xw), dtype=float)
         if r.shape != xw.shape:
             raise ValueError(f"irregularity: profile(x) returned shape {r.shape} for x of "
