@@ -7,12 +7,14 @@ wave takes to cross the spacing: enough to see both the independence and the int
 """
 
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from contact_coupler.outputs import write_outputs
 from contact_coupler.reports.double_check import BOUND_N, PAST_N, check
 from contact_coupler.scenario import alone, load_scenario
 from contact_coupler.simulation import run
@@ -67,16 +69,29 @@ def test_each_pantograph_is_alone_until_the_longitudinal_wave_arrives(three_runs
 
 
 REFERENCE = Path(__file__).resolve().parents[1] / "data" / "one-pantograph-81cfdd1"
+# numpy picks its ufunc kernels by the CPU at import: with the AVX-512 ones (X86_V4) np.sin,
+# np.cos and their kin may round differently in the last bit from the AVX2 ones (X86_V3) that
+# the reference files were made with. On an AVX-512 machine the vehicle case then differed in
+# 107 of its 8437 cells in the last printed digit (contact force by 1e-7 N of 635 N, car-body
+# pitch by 1e-17 rad): the CPU's arithmetic, not the code's. The reference runs therefore use
+# numpy's AVX2 kernels at most, the arithmetic of the files, on any x86-64 CPU; names unknown
+# to numpy (another architecture) are ignored by it.
+REFERENCE_KERNELS = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR"}
 
 
 @pytest.mark.parametrize("name", ["short-line", "short-line-vehicle"])
 def test_one_pantograph_gives_the_numbers_of_the_code_before_several(tmp_path, name):
     """The short test lines (without and with the vehicle) against timeseries.csv and
     stats.json written by commit 81cfdd1, the code before several pantographs (its "run"
-    block, wall times, left out): the same text, cell for cell. Regenerate only with a change
-    that is meant to move the numbers, and say so in its commit."""
-    s = load_scenario(str(Path(__file__).resolve().parents[1] / "data" / f"{name}.yaml"))
-    write_outputs(tmp_path, run(s), [])
+    block, wall times, left out): the same text, cell for cell, from ``railcat run`` with the
+    reference's numpy kernels (``REFERENCE_KERNELS``). Regenerate only with a change that is
+    meant to move the numbers, and say so in its commit."""
+    scenario = Path(__file__).resolve().parents[1] / "data" / f"{name}.yaml"
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", **REFERENCE_KERNELS)
+    r = subprocess.run([sys.executable, "-m", "contact_coupler.cli", "run", str(scenario),
+                        "--out", str(tmp_path), "--quiet"], capture_output=True, text=True,
+                       env=env)
+    assert r.returncode == 0, r.stderr
     assert (tmp_path / "timeseries.csv").read_text() == (REFERENCE / f"{name}.csv").read_text()
     stats = json.loads((tmp_path / "stats.json").read_text())
     stats.pop("run")
