@@ -35,14 +35,37 @@ class _FakeSection:
         return ["## A fake extra section", "", f"quick={result['quick']}", ""]
 
 
+BATCHES = []  # the job lists bench.main ran, in order (quick_report records them)
+
+
 @pytest.fixture(scope="module")
 def quick_report(tmp_path_factory):
     out = tmp_path_factory.mktemp("bench") / "B.md"
+    run_jobs = bench._run_jobs
+
+    def recorded(jobs, cpus):
+        BATCHES.append([dict(j) for j in jobs])
+        return run_jobs(jobs, cpus)
+
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(bench.sections, "MODULES", ("fake",))
         mp.setattr(bench.sections, "load", lambda name: _FakeSection)
+        mp.setattr(bench, "_run_jobs", recorded)
         status = bench.main(["--quick", "--out", str(out)])
     return status, out.read_text(encoding="utf-8")
+
+
+def test_each_tree_compiles_its_kernels_before_its_timed_cases(quick_report):
+    """On a fresh clone the first timed cases would carry numba's compilation: the warm-ups
+    (a catenary-only and a vehicle scenario) run first, this tree's, then the reference's."""
+    warm = [(name, overrides) for name, overrides in bench.WARM_UPS]
+    assert {bench.TARGET_SCENARIO, bench.COUPLED_SCENARIO} == {name for name, _ in warm}
+    first, second, timed = BATCHES[0], BATCHES[1], BATCHES[2]
+    assert [(j["scenario"], j["overrides"]) for j in first] == warm
+    assert all("pythonpath" not in j for j in first)  # this tree
+    assert [(j["scenario"], j["overrides"]) for j in second] == warm
+    reference = {j["pythonpath"] for j in timed if "pythonpath" in j}
+    assert len(reference) == 1 and {j.get("pythonpath") for j in second} == reference
 
 
 def test_the_extra_sections_end_the_report(quick_report):

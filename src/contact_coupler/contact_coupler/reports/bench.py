@@ -13,8 +13,11 @@ core of its own.
 The reference: the targets of BENCHMARKS.md are set against the code before the compiled time
 step (commit ``REFERENCE_COMMIT``). Its ``src/`` is taken from git (``git archive``) into a
 temporary directory and the same scenarios run on it, in children of this very invocation
-(its own bench child, on ``PYTHONPATH``), after a short warm-up that compiles its kernels: the
-ratios of the report are measured on the same machine at the same time. Without the commit
+(its own bench child, on ``PYTHONPATH``): the ratios of the report are measured on the same
+machine at the same time. Before the timed cases, each tree (this one and the reference) runs
+the short untimed warm-ups of ``WARM_UPS``, which compile its numba kernels (or load them from
+the cache): on a fresh clone the first cases would otherwise carry tens of seconds of
+compilation and its memory. Without the commit
 (a shallow clone) the report says so and shows no reference.
 
 After the cases: the line-length study (``en50318-2002-300``'s line repeated to more spans,
@@ -88,6 +91,12 @@ QUICK_DOUBLE = {"catenary.n_spans": 5, "simulation.start_position": 60.0,
 WARM_UP = {"catenary.n_spans": 3, "simulation.start_position": 0.0,
            "simulation.end_position": 120.0, "evaluation.first_span": 2,
            "evaluation.last_span": 2}
+# the short runs that compile (or load from numba's cache) every kernel of a tree before its
+# timed cases: the catenary's, and the vehicle and track's (COUPLED_SCENARIO's 48 m spans)
+WARM_UPS = ((TARGET_SCENARIO, WARM_UP),
+            (COUPLED_SCENARIO, {"catenary.n_spans": 3, "simulation.start_position": 0.0,
+                                "simulation.end_position": 96.0, "evaluation.first_span": 2,
+                                "evaluation.last_span": 2}))
 SCALING_STRETCH = {"simulation.start_position": 60.0, "simulation.end_position": 180.0,
                    "evaluation.first_span": 3, "evaluation.last_span": 3}
 _PACKAGES = ("catenary_sim", "vehicle_track_sim", "contact_coupler")
@@ -141,10 +150,13 @@ def main(argv: list[str] | None = None) -> int:
               flush=True)
         with tempfile.TemporaryDirectory(prefix="railcat-reference-") as tmp:
             ref_path, ref_note = _reference_tree(Path(tmp))
+            # on a fresh clone the first timed cases would carry numba's compilation (tens
+            # of seconds, and its memory): each tree compiles its kernels first, untimed
+            warm = [_job("case", name, overrides) for name, overrides in WARM_UPS]
+            _run_jobs(warm, cpus[:1])
             if ref_path is not None:
                 ref_cases = [dict(j, pythonpath=ref_path) for j in ref_cases]
-                warm = _job("case", TARGET_SCENARIO, WARM_UP)
-                _run_jobs([dict(warm, pythonpath=ref_path)], cpus[:1])  # compiles its kernels
+                _run_jobs([dict(j, pythonpath=ref_path) for j in warm], cpus[:1])
             else:
                 ref_cases = []
             done = _run_jobs(cases + ref_cases + scaling + pairs, cpus[:workers])
