@@ -600,6 +600,26 @@ def trial_shares(calls) -> dict:
             "converged_at_predictor_share": float(np.mean(c[:, 0] == 1))}
 
 
+def split_sentence(compiled_ms: float, step_ms: float, anew: int) -> str:
+    """What the parts timed alone (``compiled_ms`` a step) leave of the plain run's step. Alone,
+    each part runs on fresh copies of the captured trial's inputs, and every global evaluation
+    is timed as the one at the predictor (``anew`` cable elements evaluated anew): when that
+    adds up to more than the step, the parts cost less inside the run, and no rest is left to
+    name."""
+    if compiled_ms <= step_ms:
+        return (f"Together {compiled_ms:.3f} ms of the plain run's {step_ms:.3f} ms per step. "
+                f"The rest, {step_ms - compiled_ms:.3f} ms, is the Woodbury corrections, the "
+                "Python around the solve (predictor, coupling step, pantograph, loop) and what "
+                "the parts cost more inside the run than alone (caches shared with everything "
+                "else).")
+    return (f"Together {compiled_ms:.3f} ms, more than the plain run's {step_ms:.3f} ms per "
+            "step: alone, each part runs on fresh copies of the captured trial's inputs, and "
+            "every global evaluation is timed as the one at the predictor, where "
+            f"{anew} cable elements are evaluated anew; inside the run the parts cost less "
+            "than that. The table gives their proportions; the Python around the solve is in "
+            "the cProfile table above.")
+
+
 def _floor_lines(us: dict, dt: float, plain_ms: float) -> list[str]:
     """What the scheme cannot go below on one core: the least cost of the whole-line parts
     (``_components``) times how often a trial needs them at least; beside the plain run's
@@ -1025,10 +1045,7 @@ def _profile_lines(c: dict) -> list[str]:
         lines.append(f"| {name} | {n:.2f} | {t_us:.0f} | {n * t_us * tps / 1e3:.3f} |")
     lines += [
         "",
-        f"Together {compiled:.3f} ms of the plain run's {ms:.3f} ms per step. The rest, "
-        f"{max(ms - compiled, 0.0):.3f} ms, is the Woodbury corrections, the Python around the "
-        "solve (predictor, coupling step, pantograph, loop) and what the parts cost more inside "
-        "the run than alone (caches shared with everything else).",
+        split_sentence(compiled, ms, us["evaluated_anew"]),
         "",
         "## What is left between this and real time",
         "",
