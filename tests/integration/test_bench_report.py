@@ -61,7 +61,8 @@ def test_each_tree_compiles_its_kernels_before_its_timed_cases(quick_report):
     warm = [(name, overrides) for name, overrides in bench.WARM_UPS]
     assert {bench.TARGET_SCENARIO, bench.COUPLED_SCENARIO} == {name for name, _ in warm}
     first, second, timed = BATCHES[0], BATCHES[1], BATCHES[2]
-    assert [(j["scenario"], j["overrides"]) for j in first] == warm
+    assert [(j["kind"], j["scenario"], j["overrides"]) for j in first] == [
+        ("warm-up", name, overrides) for name, overrides in warm]
     assert all("pythonpath" not in j for j in first)  # this tree
     assert [(j["scenario"], j["overrides"]) for j in second] == warm
     reference = {j["pythonpath"] for j in timed if "pythonpath" in j}

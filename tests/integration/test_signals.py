@@ -468,7 +468,7 @@ def test_an_interrupted_benchmark_stops_at_once_and_writes_no_report(tmp_path):
     # and every queued case still ran (and printed its line) before the command exited
     report = tmp_path / "BENCHMARKS.md"
     p = start("bench", "--quick", "--out", report)
-    # two at a time: the cases, after the reference's one warm-up child
+    # two at a time: the cases, after the warm-up children (one at a time)
     wait_until(p, lambda: len(_children(p.pid)) >= 2, "two benchmark children")
     children = _children(p.pid)
     p.send_signal(signal.SIGTERM)
@@ -481,9 +481,10 @@ def test_an_interrupted_benchmark_stops_at_once_and_writes_no_report(tmp_path):
             p.communicate()
     assert p.returncode == 130, err
     assert "Traceback" not in err and "railcat: interrupted" in err, err
-    # lines: the warm-up's, and at most the first case's (the second had just started when
-    # the stop came); before, the cases still queued ran too and printed theirs
-    assert len(re.findall(r"^  \S+ +.*: simulated .* RTF ", out, re.M)) <= 2, out
+    # the cases' lines (after the warm-ups' of bench.WARM_UPS): at most the first case's (the
+    # second had just started when the stop came); before, the cases still queued ran too and
+    # printed theirs
+    assert len(re.findall(r"^  case +.*: simulated .* RTF ", out, re.M)) <= 1, out
     assert_gone(children)
     assert not report.exists()
 

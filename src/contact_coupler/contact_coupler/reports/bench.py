@@ -152,7 +152,7 @@ def main(argv: list[str] | None = None) -> int:
             ref_path, ref_note = _reference_tree(Path(tmp))
             # on a fresh clone the first timed cases would carry numba's compilation (tens
             # of seconds, and its memory): each tree compiles its kernels first, untimed
-            warm = [_job("case", name, overrides) for name, overrides in WARM_UPS]
+            warm = [_job("warm-up", name, overrides) for name, overrides in WARM_UPS]
             _run_jobs(warm, cpus[:1])
             if ref_path is not None:
                 ref_cases = [dict(j, pythonpath=ref_path) for j in ref_cases]
