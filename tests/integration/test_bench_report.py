@@ -58,7 +58,7 @@ def quick_report(tmp_path_factory):
 def test_each_tree_compiles_its_kernels_before_its_timed_cases(quick_report):
     """On a fresh clone the first timed cases would carry numba's compilation: the warm-ups
     (a catenary-only and a vehicle scenario) run first, this tree's, then the reference's."""
-    warm = [(name, overrides) for name, overrides in bench.WARM_UPS]
+    warm = list(bench.WARM_UPS)
     assert {bench.TARGET_SCENARIO, bench.COUPLED_SCENARIO} == {name for name, _ in warm}
     first, second, timed = BATCHES[0], BATCHES[1], BATCHES[2]
     assert [(j["kind"], j["scenario"], j["overrides"]) for j in first] == [

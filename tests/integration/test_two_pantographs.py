@@ -90,7 +90,7 @@ def test_one_pantograph_gives_the_numbers_of_the_code_before_several(tmp_path, n
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1", **REFERENCE_KERNELS)
     r = subprocess.run([sys.executable, "-m", "contact_coupler.cli", "run", str(scenario),
                         "--out", str(tmp_path), "--quiet"], capture_output=True, text=True,
-                       env=env)
+                       env=env, timeout=300)
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "timeseries.csv").read_text() == (REFERENCE / f"{name}.csv").read_text()
     stats = json.loads((tmp_path / "stats.json").read_text())

@@ -94,9 +94,7 @@ WARM_UP = {"catenary.n_spans": 3, "simulation.start_position": 0.0,
 # the short runs that compile (or load from numba's cache) every kernel of a tree before its
 # timed cases: the catenary's, and the vehicle and track's (COUPLED_SCENARIO's 48 m spans)
 WARM_UPS = ((TARGET_SCENARIO, WARM_UP),
-            (COUPLED_SCENARIO, {"catenary.n_spans": 3, "simulation.start_position": 0.0,
-                                "simulation.end_position": 96.0, "evaluation.first_span": 2,
-                                "evaluation.last_span": 2}))
+            (COUPLED_SCENARIO, {**WARM_UP, "simulation.end_position": 96.0}))
 SCALING_STRETCH = {"simulation.start_position": 60.0, "simulation.end_position": 180.0,
                    "evaluation.first_span": 3, "evaluation.last_span": 3}
 _PACKAGES = ("catenary_sim", "vehicle_track_sim", "contact_coupler")
