@@ -46,9 +46,9 @@ def test_banded_solve_matches_a_sparse_lu(n, bw):
     np.testing.assert_allclose(x, spla.spsolve(A.tocsc(), b), rtol=1e-12, atol=1e-12)
 
 
-def test_factor_of_a_block_solves_the_block():
+@pytest.mark.parametrize("p, q", [(50, 170), (60, 64)])  # a block shorter than the band too
+def test_factor_of_a_block_solves_the_block(p, q):
     A = spd_band(300, 9)
-    p, q = 50, 170
     b = np.random.default_rng(2).standard_normal(q - p)
     x = BandedCholesky(A).block(p, q).solve(b)
     np.testing.assert_allclose(x, spla.spsolve(A[p:q, p:q].tocsc(), b), rtol=1e-12, atol=1e-12)

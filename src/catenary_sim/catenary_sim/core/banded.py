@@ -1,12 +1,20 @@
 """Banded symmetric positive definite systems: factorised once, solved every Newton iteration.
 
 The nodes of the line are numbered in order of x, so the effective stiffness of the time step
-``J = M/(beta dt^2) + gamma/(beta dt) C + K0`` is banded (half-bandwidth ``bw``: 15 with the
-lateral DOFs, 9 without). It is factorised once, ``J = L L^T`` (LAPACK ``pbtrf``), and the
-factor is kept by rows: ``L[i, k] = L_{i, i - bw + k}``, the diagonal in column ``bw``, with its
-reciprocals apart. Forward substitution is then a short dot product over a contiguous row and
-back substitution an update of a contiguous row, both compiled: about 1.3 times faster than
-LAPACK ``pbtrs`` on these sizes (which calls the level-2 band kernel column by column).
+``J = M/(beta dt^2) + gamma/(beta dt) C + K0`` is banded (half-bandwidth ``bw``: 10 on the
+EN 50318:2002 line with its lateral DOFs held). It is factorised once, ``J = L L^T`` (LAPACK
+``pbtrf``), and kept as the two triangular solves need it, by rows and scaled by the
+reciprocal diagonal ``d_i = 1 / L_ii``:
+
+    forward   y_i = d_i b_i - sum_{k=1..bw} (d_i L_{i,i-k}) y_{i-k}
+    backward  x_i = d_i y_i - sum_{k=1..bw} (d_i L_{i+k,i}) x_{i+k}
+
+(``fwd[i, bw - k] = d_i L_{i,i-k}``, ``bwd[i, k - 1] = d_i L_{i+k,i}``, zero where the band
+reaches past either end). Each is a recurrence on the last ``bw`` values: the solve keeps them
+in registers, as a tuple whose length (the bandwidth, a constant of the compiled code) lets
+the compiler unroll the dot product; with the newest value last in the sum, one row costs one
+multiply-add of latency. From memory, every row would wait for the store of the row before:
+three times slower (and LAPACK's ``pbtrs``, column by column, slower still).
 """
 
 from __future__ import annotations
@@ -21,32 +29,26 @@ class NotPositiveDefinite(ValueError):
     """The matrix has no Cholesky factor (a mechanism, or a wrong sign)."""
 
 
-@njit(cache=True, fastmath=True)
-def _solve_rows(L, dinv, b, x):
-    """x = (L L^T)^-1 b, L by rows as in the module docstring; x may be b."""
-    n, w = L.shape
-    bw = w - 1
-    head = min(bw, n)
-    for i in range(head):
-        s = b[i]
-        for j in range(i):
-            s -= L[i, bw - i + j] * x[j]
-        x[i] = s * dinv[i]
-    for i in range(head, n):
-        s = b[i]
-        for k in range(bw):
-            s -= L[i, k] * x[i - bw + k]
-        x[i] = s * dinv[i]
-    for i in range(n - 1, head - 1, -1):
-        xi = x[i] * dinv[i]
-        x[i] = xi
-        for k in range(bw):
-            x[i - bw + k] -= L[i, k] * xi
-    for i in range(head - 1, -1, -1):
-        xi = x[i] * dinv[i]
-        x[i] = xi
-        for j in range(i):
-            x[j] -= L[i, bw - i + j] * xi
+@njit(cache=True)
+def solve_rows(fac, b, x):
+    """x = (L L^T)^-1 b for ``fac = (fwd, bwd, dinv, zero)`` (the module docstring; ``zero``:
+    ``bw`` zeros); x may be b."""
+    fwd, bwd, dinv, zero = fac
+    n, bw = b.size, len(zero)
+    last = zero  # last[j] = the value of row i - 1 - j (forward), i + 1 + j (backward)
+    for i in range(n):
+        s = dinv[i] * b[i]
+        for k in range(bw):  # the oldest first, the newest (row i - 1) last
+            s -= fwd[i, k] * last[bw - 1 - k]
+        last = (s,) + last[:-1]
+        x[i] = s
+    last = zero
+    for i in range(n - 1, -1, -1):
+        s = dinv[i] * x[i]
+        for k in range(bw - 1, -1, -1):
+            s -= bwd[i, k] * last[k]
+        last = (s,) + last[:-1]
+        x[i] = s
     return x
 
 
@@ -65,9 +67,15 @@ class BandedCholesky:
         c, info = lapack.dpbtrf(ab)
         if info != 0:
             raise NotPositiveDefinite(f"the matrix is not positive definite (pbtrf {info})")
-        # upper storage c[bw + i - j, j] = U_ij, and L = U^T: row j of L is column j of c
-        self.L = np.ascontiguousarray(c.T)
-        self.dinv = 1.0 / self.L[:, self.bw]
+        # upper storage c[bw + i - j, j] = U_ij with U = L^T: L_{i,i-k} = c[bw - k, i]
+        bw, n = self.bw, self.n
+        self.dinv = 1.0 / c[bw]
+        fwd, bwd = np.zeros((n, bw)), np.zeros((n, bw))
+        for k in range(1, min(bw, n - 1) + 1):  # rows i and i - k, both in the matrix
+            fwd[k:, bw - k] = self.dinv[k:] * c[bw - k, k:]
+            bwd[:n - k, k - 1] = self.dinv[:n - k] * c[bw - k, k:]
+        self.fwd, self.bwd = fwd, bwd
+        self.fac = (fwd, bwd, self.dinv, (0.0,) * bw)
 
     def block(self, p: int, q: int) -> "BandedCholesky":
         """The factor of the principal block ``A[p:q, p:q]``."""
@@ -77,4 +85,4 @@ class BandedCholesky:
         return BandedCholesky(ab=ab)
 
     def solve(self, b: np.ndarray) -> np.ndarray:
-        return _solve_rows(self.L, self.dinv, np.asarray(b, dtype=float), np.empty(self.n))
+        return solve_rows(self.fac, np.asarray(b, dtype=float), np.empty(self.n))

@@ -489,7 +489,7 @@ class Catenary:
                       float(params.rayleigh_beta), float(self._cable_tol),
                       CABLE_FORCE_FRACTION * force_tol)
         self._ctl = (float(force_tol), DYNAMIC_MAX_ITER, INCREMENT_FLOOR)
-        self._fac = (self._lu.L, self._lu.dinv)
+        self._fac = self._lu.fac
         nd = m.drop_top.size
         bpos = np.stack([self._dof_pos[3 * m.drop_top + 2], self._dof_pos[3 * m.drop_bot + 2]], 1)
         n_slots = min(nd, DROPPER_SLOTS)
@@ -637,23 +637,23 @@ class Catenary:
         key = tuple(tuple(m) for m in merged)
         if self._window is not None and self._window[0] == key:
             return self._window[1]
-        free, bw1 = self.free, self._fac[0].shape[1]
-        rows, Ls, ds, row = [], [], [], 0
+        free, width = self.free, self._fac[0].shape[1]
+        rows, fws, bws, ds, row = [], [], [], [], 0
         for n0, n1 in key:
             p, q = int(np.searchsorted(free, 3 * n0)), int(np.searchsorted(free, 3 * n1))
             lo, hi = 3 * max(0, n0 - self._reach), 3 * min(self.n_nodes, n1 + self._reach)
             rows.append((p, q, lo, hi, int(np.searchsorted(free, lo)),
                          int(np.searchsorted(free, hi)), row))
             f = self._lu.block(p, q)
-            Ls.append(f.L)
+            fws.append(f.fwd)
+            bws.append(f.bwd)
             ds.append(f.dinv)
             row += q - p
         if row > free.size // 2:  # a short line: the windows would be most of it
-            rows, Ls, ds = [], [np.zeros((0, bw1))], [np.zeros(0)]
-        self._window = (key, (np.ascontiguousarray(np.concatenate(Ls)),
-                              np.ascontiguousarray(np.concatenate(ds)),
-                              np.array(rows, np.int64).reshape(-1, 7),
-                              self._members([(r[2], r[3]) for r in rows])))
+            rows, fws, bws, ds = [], [np.zeros((0, width))], [np.zeros((0, width))], [np.zeros(0)]
+        self._window = (key, tuple(np.ascontiguousarray(np.concatenate(a)) for a in (fws, bws, ds))
+                        + (np.array(rows, np.int64).reshape(-1, 7),
+                           self._members([(r[2], r[3]) for r in rows])))
         return self._window[1]
 
     def _members(self, ranges):

@@ -64,7 +64,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .banded import _solve_rows
+from .banded import solve_rows
 from .cable import _update
 
 LOCAL_MAX = 8  # local iterations before a global one is tried again
@@ -263,7 +263,7 @@ def _new_column(wood, d, fac):
     for j in range(2):
         if bpos[d, j] >= 0:
             col[bpos[d, j]] = bwgt[d, j]
-    _solve_rows(fac[0], fac[1], col, col)
+    solve_rows(fac, col, col)
     owner[s] = d
     return s
 
@@ -332,10 +332,10 @@ def newton(x, state, out, cab, drop, lin, coef, contact, free, F, flin, work, wo
     cpos, cwgt, cZ, c_s)``: the slot table of the dropper columns, each dropper's two z DOF
     positions (-1: none) and weights and axial stiffness, and for each contact (rows) its two
     positions (-1: none), weights, column ``J0^-1 c`` and ``-k_c`` (``c_s = 0``: no contact
-    term); ``fac = (L, dinv)``; ``windows = (L, dinv, table, members)``: the windows around
-    the contacts, one row of ``table`` each, ``(p, q, lo, hi, k_lo, k_hi, row)``: the factor of
-    ``J0``'s block on the free positions [p, q), which is rows [row, row + q - p) of ``L`` and
-    ``dinv``, and the range that the residual is evaluated on after a local increment
+    term); ``fac``: ``J0``'s factor (``banded.solve_rows``); ``windows = (fwd, bwd, dinv,
+    table, members)``: the windows around the contacts, one row of ``table`` each,
+    ``(p, q, lo, hi, k_lo, k_hi, row)``: the factor of ``J0``'s block on the free positions
+    [p, q), which is rows [row, row + q - p) of ``fwd``, ``bwd`` and ``dinv``, and the range that the residual is evaluated on after a local increment
     (``residual``'s ``rng``); ``members = (cables, droppers, stencils, springs, offsets)``:
     the members that touch each window's range (``residual``'s ``sub``), window w's at
     [offsets[w, i], offsets[w + 1, i]) of the i-th list. The windows are disjoint and far
@@ -351,7 +351,7 @@ def newton(x, state, out, cab, drop, lin, coef, contact, free, F, flin, work, wo
     force_tol, max_iter, floor = ctl
     alpha = coef[3]
     nf = free.size
-    Lw, dw, wins, members = windows
+    fw, bw, dw, wins, members = windows
     m_cab, m_drop, m_st, m_sp, m_off = members
     nw = wins.shape[0]
     fc, c_s = contact[2], wood[10]
@@ -419,10 +419,10 @@ def newton(x, state, out, cab, drop, lin, coef, contact, free, F, flin, work, wo
             for k in range(lo_k, hi_k):
                 yv[k - lo_k] = -R[k]
             if local:
-                row = wins[w, 6]
-                _solve_rows(Lw[row:row + hi_k - lo_k], dw[row:row + hi_k - lo_k], yv, yv)
+                rows = slice(wins[w, 6], wins[w, 6] + hi_k - lo_k)
+                solve_rows((fw[rows], bw[rows], dw[rows], fac[3]), yv, yv)
             else:
-                _solve_rows(fac[0], fac[1], yv, yv)
+                solve_rows(fac, yv, yv)
             if not _woodbury(yv, lo_k, hi_k, slack, ns, active, na, wood, fac, alpha):
                 return 4, it + 1, n_local, res, ns, -1
             big = 0.0

@@ -514,9 +514,9 @@ def _components(s) -> dict:
      ctl) = captured["args"]
     R, N = work[0], work[1]
     # the window around the (one) pantograph: its row of the windows' table and its factor
-    p, q, lo, hi, k_lo, k_hi, row = (int(v) for v in windows[2][0])
-    window = (windows[0][row:row + q - p], windows[1][row:row + q - p], p, q)
-    *members, off = windows[3]
+    p, q, lo, hi, k_lo, k_hi, row = (int(v) for v in windows[3][0])
+    window = tuple(a[row:row + q - p] for a in windows[:3]) + (fac[3],)
+    *members, off = windows[4]
     own = (True, *(m[off[0, i]:off[1, i]] for i, m in enumerate(members)))  # its members
     nf = free.size
 
@@ -529,11 +529,11 @@ def _components(s) -> dict:
         return x.copy(), F.copy(), tuple(a.copy() for a in flin)
 
     y = np.random.default_rng(0).standard_normal(nf)
-    yw = y[window[2]:window[3]].copy()
+    yw = y[p:q].copy()
     parts = {"residual_global": residual((0, x.size, 0, nf)),
              "residual_window": residual((lo, hi, k_lo, k_hi), own),
-             "solve_global": lambda: timestep._solve_rows(fac[0], fac[1], y, y.copy()),
-             "solve_window": lambda: timestep._solve_rows(window[0], window[1], yw, yw.copy()),
+             "solve_global": lambda: timestep.solve_rows(fac, y, y.copy()),
+             "solve_window": lambda: timestep.solve_rows(window, yw, yw.copy()),
              "copies": copies}
     times = {}
     for name, fn in parts.items():
@@ -548,14 +548,14 @@ def _components(s) -> dict:
         times[name] = max(times[name] - times["copies"], 0.0)
     times.pop("copies")
     times["unknowns"] = nf
-    times["window_unknowns"] = window[3] - window[2]
+    times["window_unknowns"] = q - p
     # what the predictor leaves: the largest out-of-balance force outside the window, and how
     # many cable elements had to be evaluated anew rather than updated in one step
     fl = tuple(a.copy() for a in flin)
     timestep.residual(x.copy(), state, out, cab, drop, lin, coef, contact, free, F.copy(), fl,
                       R, N, (0, x.size, 0, nf), timestep.WHOLE)
     outside = np.ones(nf, bool)
-    outside[window[2]:window[3]] = False
+    outside[p:q] = False
     times["far_residual_N"] = float(np.max(np.abs(R[outside])))
     times["evaluated_anew"] = int(fl[3][0])
     times["elements"] = int(F.shape[0])
@@ -570,7 +570,7 @@ def _components(s) -> dict:
     least = {"residual_global_least": lambda: timestep.residual(
                  xf, state, out, cab, drop, lin, coef, contact, free, Ff, flf, R, N,
                  (0, x.size, 0, nf), timestep.WHOLE),
-             "solve_global_least": lambda: timestep._solve_rows(fac[0], fac[1], y, into)}
+             "solve_global_least": lambda: timestep.solve_rows(fac, y, into)}
     best = dict.fromkeys(least, float("inf"))
     for round_ in range(LEAST_ROUNDS):
         if round_:
