@@ -25,7 +25,10 @@ into ``k_c``).
 
 ``residual`` is one pass over the elements and two over the free DOFs, with no temporary
 arrays. Every table is laid out by element (one row an element), which keeps an element's
-numbers in one or two cache lines.
+numbers in one or two cache lines. Its indices are unsigned (``u64``) where they address the
+arrays: numba tests a signed index for a negative value (Python's wrap-around) at every
+access, which keeps the loops over the DOFs from being vectorised; without the tests a
+whole-line evaluation of en50318-2002-300 costs 97 instead of 152 us.
 
 ``residual`` evaluates the whole line, or only the nodes of a range: then every element,
 dropper and stencil that touches the range is evaluated, and only the range's DOFs are
@@ -63,6 +66,7 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numba import uint64 as u64
 
 from .banded import solve_rows
 from .cable import _update
@@ -131,11 +135,13 @@ def residual(x, state, out, cab, drop, lin, coef, contact, free, F, flin, R, N, 
     dt, beta, gamma, alpha, ray_a, ray_b, ctol, cftol = coef
     cz, cN, fc, impedance, z0, kc = contact
     lo, hi, k_lo, k_hi = rng
+    ulo, uhi = u64(lo), u64(hi)
     c1 = 1.0 / (beta * dt * dt)
     c2 = 0.5 / beta - 1.0
     # every DOF of the range, free or fixed: a fixed DOF never moves (x = x_static, u_n = v_n
     # = a_n = 0), so this gives it a = v = 0, r = -f_ext; one contiguous loop, no gather
-    for i in range(lo, hi):  # r = alpha_R M v - f_ext, completed below
+    for j in range(lo, hi):  # r = alpha_R M v - f_ext, completed below
+        i = u64(j)
         ai = (x[i] - xs[i] - un[i] - dt * vn[i]) * c1 - c2 * an[i]
         vi = vn[i] + dt * ((1.0 - gamma) * an[i] + gamma * ai)
         a[i] = ai
@@ -145,9 +151,10 @@ def residual(x, state, out, cab, drop, lin, coef, contact, free, F, flin, R, N, 
     use, sel_cab, sel_drop, sel_st, sel_sp = sub
     failed = -1
     for j in range(sel_cab.size if use else L0.size):
-        k = sel_cab[j] if use else j
-        p0, p1, p2, q0, q1, q2 = IJ[k, 0], IJ[k, 1], IJ[k, 2], IJ[k, 3], IJ[k, 4], IJ[k, 5]
-        inp, inq = lo <= p0 < hi, lo <= q0 < hi
+        k = u64(sel_cab[j]) if use else u64(j)
+        p0, p1, p2 = u64(IJ[k, 0]), u64(IJ[k, 1]), u64(IJ[k, 2])
+        q0, q1, q2 = u64(IJ[k, 3]), u64(IJ[k, 4]), u64(IJ[k, 5])
+        inp, inq = ulo <= p0 < uhi, ulo <= q0 < uhi
         if not (inp or inq):
             continue
         code = _update(x[q0] - x[p0], x[q1] - x[p1], x[q2] - x[p2], L0[k], w[k], EA[k], F, k,
@@ -166,9 +173,10 @@ def residual(x, state, out, cab, drop, lin, coef, contact, free, F, flin, R, N, 
         if inq:
             r[q2] += w[k] * L0[k]
     for j in range(sel_drop.size if use else dL0.size):
-        k = sel_drop[j] if use else j
-        t0, t1, t2, b0, b1, b2 = TB[k, 0], TB[k, 1], TB[k, 2], TB[k, 3], TB[k, 4], TB[k, 5]
-        inp, inq = lo <= t0 < hi, lo <= b0 < hi
+        k = u64(sel_drop[j]) if use else u64(j)
+        t0, t1, t2 = u64(TB[k, 0]), u64(TB[k, 1]), u64(TB[k, 2])
+        b0, b1, b2 = u64(TB[k, 3]), u64(TB[k, 4]), u64(TB[k, 5])
+        inp, inq = ulo <= t0 < uhi, ulo <= b0 < uhi
         if not (inp or inq):
             continue
         e0, e1, e2 = x[b0] - x[t0], x[b1] - x[t1], x[b2] - x[t2]
@@ -181,9 +189,9 @@ def residual(x, state, out, cab, drop, lin, coef, contact, free, F, flin, R, N, 
                   ray_b * c2_ - s * e2, inp, inq)
     # K_lin (u + beta_R v): the bending stencils' and support springs' force and damping
     for j in range(sel_st.size if use else st_w.size):
-        k = sel_st[j] if use else j
-        p0, p1, p2 = st_dof[k, 0], st_dof[k, 1], st_dof[k, 2]
-        in0, in1, in2 = lo <= p0 < hi, lo <= p1 < hi, lo <= p2 < hi
+        k = u64(sel_st[j]) if use else u64(j)
+        p0, p1, p2 = u64(st_dof[k, 0]), u64(st_dof[k, 1]), u64(st_dof[k, 2])
+        in0, in1, in2 = ulo <= p0 < uhi, ulo <= p1 < uhi, ulo <= p2 < uhi
         if not (in0 or in1 or in2):
             continue
         c0, c1_, c2_ = st_c[k, 0], st_c[k, 1], st_c[k, 2]
@@ -195,9 +203,9 @@ def residual(x, state, out, cab, drop, lin, coef, contact, free, F, flin, R, N, 
         if in2:
             r[p2] += s * c2_
     for j in range(sel_sp.size if use else sp_k.size):
-        k = sel_sp[j] if use else j
-        p0 = sp_dof[k]
-        if lo <= p0 < hi:
+        k = u64(sel_sp[j]) if use else u64(j)
+        p0 = u64(sp_dof[k])
+        if ulo <= p0 < uhi:
             r[p0] += sp_k[k] * wl[p0]
     for c in range(fc.size):  # each contact's force on its two contact-wire nodes
         ca, cb, Na, Nb = cz[c, 0], cz[c, 1], cN[c, 0], cN[c, 1]
@@ -208,8 +216,9 @@ def residual(x, state, out, cab, drop, lin, coef, contact, free, F, flin, R, N, 
         if lo <= cb < hi:
             r[cb] -= fc[c] * Nb
     res = 0.0
-    for k in range(k_lo, k_hi):
-        i = free[k]
+    for j in range(k_lo, k_hi):
+        k = u64(j)
+        i = u64(free[k])
         Ri = M[i] * a[i] + (1.0 + alpha) * r[i] - alpha * rn[i]
         R[k] = Ri
         res = max(res, abs(Ri))
