@@ -282,6 +282,32 @@ def test_local_iterations_and_few_slots_change_the_path_not_the_answer(monkeypat
     np.testing.assert_allclose(other.x, ref.x, rtol=0, atol=1e-7)
 
 
+@pytest.mark.parametrize("force_tol", [1e-2, 1.0])
+def test_the_residual_a_trial_reports_is_the_largest_of_the_whole_line(monkeypatch, force_tol):
+    """After local iterations only the windows' ranges were evaluated again; the largest
+    out-of-balance force that newton reports must still be that of every free DOF (its
+    ``R``), not of the ranges."""
+    seen = []
+
+    def recording(*args):
+        out = timestep.newton(*args)
+        R = args[11][0]
+        seen.append((out[0], out[2], out[3], float(np.max(np.abs(R)))))
+        return out
+
+    monkeypatch.setattr(model, "newton", recording)
+    # with 1 N the predictor meets the tolerance beyond the window, every increment is local
+    # and the window ends far below the rest of the line: the largest force is outside
+    c = Catenary(line(n_spans=6), DT, force_tol=force_tol)
+    c.start(200.0, 100.0)
+    for k in range(1, 201):
+        c.trial(k * DT, 200.0, 100.0 + 80.0 * k * DT)
+        c.commit()
+    assert all(status == 0 for status, *_ in seen)
+    assert sum(local > 0 for _, local, _, _ in seen) > 100  # most trials ended locally
+    assert [res for *_, res, _ in seen] == [whole for *_, whole in seen]
+
+
 def _run_two(c, steps, x0=(140.0, 40.0), v=80.0, fc=(250.0, 180.0)):
     """Two pantographs 100 m apart under constant forces."""
     c.start(list(fc), list(x0))

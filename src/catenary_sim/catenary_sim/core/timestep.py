@@ -366,12 +366,14 @@ def newton(x, state, out, cab, drop, lin, coef, contact, free, F, flin, work, wo
     fc, c_s = contact[2], wood[10]
     active = np.empty(fc.size, np.int64)
     outside = np.ones(nf, np.bool_)  # free positions in no window
+    ranged = np.zeros(nf, np.bool_)  # free positions that a local evaluation writes
     for w in range(nw):
         outside[wins[w, 0]:wins[w, 1]] = False
+        ranged[wins[w, 4]:wins[w, 5]] = True
     local = False  # the last increment was on the windows only
     moved = np.ones(nw, np.bool_)  # the windows it moved: their residual is due
     whole = (False, m_cab[:0], m_drop[:0], m_st[:0], m_sp[:0])  # residual's sub: every member
-    res, ns, n_local, run = 0.0, 0, 0, 0
+    res, res_far, ns, n_local, run = 0.0, 0.0, 0, 0, 0
     for it in range(max_iter):
         if local:
             for w in range(nw):
@@ -390,12 +392,23 @@ def newton(x, state, out, cab, drop, lin, coef, contact, free, F, flin, work, wo
                               R, N, (0, x.size, 0, nf), whole)[1]
         if failed >= 0:
             return 3, it + 1, n_local, res, ns, failed
-        res, res_out = 0.0, 0.0
-        for k in range(nf):
-            ak = abs(R[k])
-            res = max(res, ak)
-            if outside[k]:
-                res_out = max(res_out, ak)
+        if local:  # R changed on the ranges only: beyond them it is as at the last global one
+            res, res_out = res_far, res_far
+            for w in range(nw):
+                for k in range(wins[w, 4], wins[w, 5]):
+                    ak = abs(R[k])
+                    res = max(res, ak)
+                    if outside[k]:
+                        res_out = max(res_out, ak)
+        else:
+            res, res_out, res_far = 0.0, 0.0, 0.0
+            for k in range(nf):
+                ak = abs(R[k])
+                res = max(res, ak)
+                if outside[k]:
+                    res_out = max(res_out, ak)
+                if not ranged[k]:
+                    res_far = max(res_far, ak)
         ns = 0
         for d in range(N.size):
             if N[d] <= 0.0:
