@@ -32,7 +32,7 @@ class NotPositiveDefinite(ValueError):
 @njit(cache=True)
 def solve_rows(fac, b, x):
     """x = (L L^T)^-1 b for ``fac = (fwd, bwd, dinv, zero)`` (the module docstring; ``zero``:
-    ``bw`` zeros); x may be b."""
+    ``bw`` zeros, ``bw >= 1``); x may be b."""
     fwd, bwd, dinv, zero = fac
     n, bw = b.size, len(zero)
     last = zero  # last[j] = the value of row i - 1 - j (forward), i + 1 + j (backward)

@@ -4,8 +4,8 @@ Coordinates: x along the track, y lateral, z up [m]. Nodes ``X: (n_nodes, 3)``; 
 freedom are the node coordinates, DOF ``3*i + d`` for node ``i`` and direction ``d``. With
 ``lateral_dofs: held`` (the default: this is a vertical model) every lateral DOF stays at the
 installed plan, stagger included, and only x and z are unknowns: two thirds of them, and a
-half-bandwidth of 9 instead of 15; ``free`` solves y too (VALIDATION.md shows it moves no
-statistic).
+half-bandwidth of 10 instead of 15 on the EN 50318:2002 line; ``free`` solves y too
+(VALIDATION.md shows it moves no statistic).
 
 Parts (seed Section 2.1):
 - messenger and contact wire: elastic catenary cable elements (``cable.py``, seed Eq. 1-6),

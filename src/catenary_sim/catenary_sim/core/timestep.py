@@ -344,9 +344,10 @@ def newton(x, state, out, cab, drop, lin, coef, contact, free, F, flin, work, wo
     term); ``fac``: ``J0``'s factor (``banded.solve_rows``); ``windows = (fwd, bwd, dinv,
     table, members)``: the windows around the contacts, one row of ``table`` each,
     ``(p, q, lo, hi, k_lo, k_hi, row)``: the factor of ``J0``'s block on the free positions
-    [p, q), which is rows [row, row + q - p) of ``fwd``, ``bwd`` and ``dinv``, and the range that the residual is evaluated on after a local increment
-    (``residual``'s ``rng``); ``members = (cables, droppers, stencils, springs, offsets)``:
-    the members that touch each window's range (``residual``'s ``sub``), window w's at
+    [p, q), which is rows [row, row + q - p) of ``fwd``, ``bwd`` and ``dinv``, and the range
+    that the residual is evaluated on after a local increment (``residual``'s ``rng``);
+    ``members = (cables, droppers, stencils, springs, offsets)``: the members that touch each
+    window's range (``residual``'s ``sub``), window w's at
     [offsets[w, i], offsets[w + 1, i]) of the i-th list. The windows are disjoint and far
     enough apart that the residual on one range reads nothing that a local increment of
     another moves (``Catenary``); so a local iteration leaves alone a window whose residual
