@@ -286,13 +286,14 @@ def test_local_iterations_and_few_slots_change_the_path_not_the_answer(monkeypat
 def test_the_residual_a_trial_reports_is_the_largest_of_the_whole_line(monkeypatch, force_tol):
     """After local iterations only the windows' ranges were evaluated again; the largest
     out-of-balance force that newton reports must still be that of every free DOF (its
-    ``R``), not of the ranges."""
+    ``R``), not of the ranges, and the line beyond the ranges keeps the value of its last
+    evaluation, so that a trial can converge on local iterations alone."""
     seen = []
 
     def recording(*args):
         out = timestep.newton(*args)
         R = args[11][0]
-        seen.append((out[0], out[2], out[3], float(np.max(np.abs(R)))))
+        seen.append((out[0], out[1], out[2], out[3], float(np.max(np.abs(R)))))
         return out
 
     monkeypatch.setattr(model, "newton", recording)
@@ -304,7 +305,10 @@ def test_the_residual_a_trial_reports_is_the_largest_of_the_whole_line(monkeypat
         c.trial(k * DT, 200.0, 100.0 + 80.0 * k * DT)
         c.commit()
     assert all(status == 0 for status, *_ in seen)
-    assert sum(local > 0 for _, local, _, _ in seen) > 100  # most trials ended locally
+    assert sum(local > 0 for _, _, local, _, _ in seen) > 100  # most trials iterated locally
+    if force_tol == 1.0:  # trials with one evaluation of the line (at the predictor) and
+        # local ones only: 23 of the 200 (the others' first increment is global)
+        assert sum(it == local + 1 for _, it, local, _, _ in seen) >= 10
     assert [res for *_, res, _ in seen] == [whole for *_, whole in seen]
 
 
