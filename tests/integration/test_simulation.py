@@ -65,3 +65,27 @@ def test_an_observer_bug_still_closes_every_observer():
     assert other.ended is not None and broken.ended is not None
     assert other.ended.failure == "internal error: RuntimeError: observer bug"
     assert other.ended.run["steps"] == 5  # step 5 was computed before its observer broke
+
+
+def test_a_signal_inside_a_compiled_calls_callback_stops_the_run_as_an_interrupt(monkeypatch):
+    """A SIGINT or SIGTERM whose KeyboardInterrupt is raised inside a callback of a C extension
+    into Python comes out as another exception caused by it (numba: ``SystemError: ...
+    returned a result with an exception set``, seen on an interrupted run); the run must stop
+    as interrupted, keep its steps and raise nothing."""
+    from catenary_sim.core import model
+
+    real = model.Catenary.trial_contacts
+
+    def trial(self, t_next, *args, **kwargs):
+        if t_next > 0.0101:
+            try:
+                raise KeyboardInterrupt
+            except KeyboardInterrupt as e:
+                raise SystemError("CPUDispatcher(<function lincomb>) returned a result with an "
+                                  "exception set") from e
+        return real(self, t_next, *args, **kwargs)
+
+    monkeypatch.setattr(model.Catenary, "trial_contacts", trial)
+    r = run(load_scenario("seed-300", SHORT))
+    assert r.failure.startswith("interrupted by the user at t = 0.0100 s"), r.failure
+    assert r.run["steps"] == 20 and np.all(np.isfinite(r.contact_force))

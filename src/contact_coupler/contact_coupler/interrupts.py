@@ -19,6 +19,10 @@ handlers); elsewhere they do nothing.
 A call into a C extension that calls back into Python must be ``held()`` too: rclpy's take
 builds each message with Python code, and a ``KeyboardInterrupt`` raised there comes out as a
 ``RuntimeError`` that names no signal. (Its publish passes the ``KeyboardInterrupt`` on.)
+numba's compiled calls may call back into Python as well (its dispatcher unpickles constants
+with Python code): a ``KeyboardInterrupt`` raised there comes out as a ``SystemError`` whose
+cause is the ``KeyboardInterrupt``. They are far too many to hold, so the loops that call them
+tell a stop by the cause (``from_signal``).
 """
 
 from __future__ import annotations
@@ -90,3 +94,15 @@ def arrived() -> bool:
     global _pending
     signum, _pending = _pending, None
     return signum is not None
+
+
+def from_signal(error: BaseException) -> bool:
+    """Whether ``error`` is the ``KeyboardInterrupt`` of a signal, or was caused by one (a C
+    extension's callback into Python that the handler interrupted)."""
+    seen = set()
+    while error is not None and id(error) not in seen:
+        if isinstance(error, KeyboardInterrupt):
+            return True
+        seen.add(id(error))
+        error = error.__cause__ or error.__context__
+    return False

@@ -281,10 +281,11 @@ def _run(s: Scenario, progress, observers, link) -> RunResult:
         failure = f"diverged: {e}"
     except PartnerLost as e:
         failure = f"partner lost: {e}"
-    except KeyboardInterrupt:
-        failure = f"interrupted by the user at t = {done * dt:.4f} s"
-    except Exception as e:  # a bug: still close the observers' files, then let it surface
-        failure, unexpected = f"internal error: {type(e).__name__}: {e}", e
+    except (KeyboardInterrupt, Exception) as e:
+        if interrupts.from_signal(e):  # also a signal inside a compiled call's callback
+            failure = f"interrupted by the user at t = {done * dt:.4f} s"
+        else:  # a bug: still close the observers' files, then let it surface
+            failure, unexpected = f"internal error: {type(e).__name__}: {e}", e
     wall = time.perf_counter() - wall0
     step_wall = time.perf_counter() - step0
     if progress is not None and failure is None:

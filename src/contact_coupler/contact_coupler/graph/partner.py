@@ -24,6 +24,7 @@ from . import node_common as nc  # first: it sets the BLAS threads before numpy 
 from rclpy.duration import Duration  # noqa: E402
 from std_msgs.msg import Float64MultiArray, String  # noqa: E402
 
+from .. import interrupts  # noqa: E402
 from ..errors import UsageError  # noqa: E402
 from ..scenario import ScenarioError  # noqa: E402
 from .protocol import (ERROR, AnswerWithError, KIND_NAMES, PEERS, READY_QOS, STEP_QOS, STOP, SequenceCheck,
@@ -62,8 +63,10 @@ def serve(role: str, build, argv: list[str] | None = None, parameters: dict | No
             nc.error(role, str(e))
             return nc.EXIT_USAGE
         return _Partner(role, node, handler, p).loop()
-    except KeyboardInterrupt:
-        return nc.EXIT_INTERRUPTED
+    except (KeyboardInterrupt, Exception) as e:
+        if interrupts.from_signal(e):  # also a signal inside a compiled call's callback
+            return nc.EXIT_INTERRUPTED
+        raise
     finally:
         nc.shutdown(node, None)
 
