@@ -275,3 +275,30 @@ def test_run_with_a_vehicle_adds_its_columns(tmp_path):
     # at rest each wheel carries its static load (Mc/8 + Mt/4 + Mw/2) g
     assert wheel[0] == pytest.approx([78480.0] * 4, rel=1e-6)
     assert np.all(wheel > 0.0)
+
+
+@pytest.mark.parametrize("wrapped", [False, True])
+def test_a_signal_outside_the_run_loop_ends_a_command_as_interrupted(monkeypatch, capsys,
+                                                                     wrapped):
+    """A stop before or after a run's steps (building the line, writing outputs), also one
+    that a compiled call's callback into Python turned into another exception, exits 130 with
+    one line, and a real bug still surfaces."""
+    def interrupted(args, extra):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as e:
+            if wrapped:
+                raise SystemError("CPUDispatcher(...) returned a result with an exception "
+                                  "set") from e
+            raise
+
+    monkeypatch.setattr(cli, "_cmd_scenarios", interrupted)
+    assert cli.main(["scenarios"]) == 130
+    assert capsys.readouterr().err.strip() == "railcat: interrupted"
+
+    def bug(args, extra):
+        raise SystemError("a bug")
+
+    monkeypatch.setattr(cli, "_cmd_scenarios", bug)
+    with pytest.raises(SystemError, match="a bug"):
+        cli.main(["scenarios"])

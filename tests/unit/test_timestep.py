@@ -297,8 +297,8 @@ def test_the_residual_a_trial_reports_is_the_largest_of_the_whole_line(monkeypat
         return out
 
     monkeypatch.setattr(model, "newton", recording)
-    # with 1 N the predictor meets the tolerance beyond the window, every increment is local
-    # and the window ends far below the rest of the line: the largest force is outside
+    # with 1 N the predictor often meets the tolerance beyond the window, so that a trial
+    # converges on local increments alone, the window ending below the rest of the line
     c = Catenary(line(n_spans=6), DT, force_tol=force_tol)
     c.start(200.0, 100.0)
     for k in range(1, 201):

@@ -56,7 +56,9 @@ def main(argv: list[str] | None = None) -> int:
     except (ScenarioError, UsageError) as e:
         print_error(str(e))
         return EXIT_USAGE
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, Exception) as e:
+        if not interrupts.from_signal(e):  # also a signal inside a compiled call's callback
+            raise
         print("\nrailcat: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
 

@@ -22,7 +22,7 @@ builds each message with Python code, and a ``KeyboardInterrupt`` raised there c
 numba's compiled calls may call back into Python as well (its dispatcher unpickles constants
 with Python code): a ``KeyboardInterrupt`` raised there comes out as a ``SystemError`` whose
 cause is the ``KeyboardInterrupt``. They are far too many to hold, so the loops that call them
-tell a stop by the cause (``from_signal``).
+tell a stop by the cause (``from_signal``), as do the commands' outermost handlers.
 """
 
 from __future__ import annotations

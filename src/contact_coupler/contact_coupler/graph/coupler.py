@@ -569,7 +569,9 @@ def main(argv: list[str] | None = None) -> int:
                 for r in lost))
             return nc.EXIT_FAILED
         return status
-    except KeyboardInterrupt:  # before or after the run: the run itself reports its own
+    except (KeyboardInterrupt, Exception) as e:  # before or after the run: the run itself
+        if not interrupts.from_signal(e):  # reports its own
+            raise
         return nc.EXIT_INTERRUPTED
     finally:
         nc.shutdown(node, executor)
