@@ -18,6 +18,9 @@ TABLE_HEADER = ("| scenario | stretch [m] | simulated [s] | wall [s] | real-time
 PROFILE_HEADER = "| function | calls | tottime [s] | % of total | per call [µs] |"
 PARTS_HEADER = "| part | per trial | µs each | ms per step |"
 TARGETS_HEADER = "| target | reference | now | now / reference | met |"
+ALONE_HEADER = ("| scenario | stretch [m] | real-time factor, each run | median | ms/step, median "
+                "| reference: each run | reference: median | now / reference | CPU share [%], "
+                "lowest | real-time factor >= 1 |")
 SCALING_HEADER = ("| spans | line [m] | unknowns | ms/step | µs/step per 1000 unknowns "
                   "| peak RSS [MiB] | Newton it./trial | CPU share [%] |")
 
@@ -182,3 +185,38 @@ def test_quick_bench_times_the_vehicle_track_stepping_apart_from_its_start_up(qu
     assert rtf == pytest.approx(1e3 * dt / ms, rel=0.01 + 0.0005 / ms)
     assert wall == pytest.approx(startup + stepping, abs=0.02)
     assert rtf_all == pytest.approx(sim / wall, rel=0.03) and rtf_all < rtf
+
+
+def test_the_real_time_targets_are_measured_alone_one_run_at_a_time(quick_report):
+    """The verdict of the real-time target is on runs by themselves on one core: this tree's
+    and the reference's in turn, after the cases that run two at a time."""
+    alone = BATCHES[3]
+    assert [(j["kind"], j["scenario"], j["overrides"], "pythonpath" in j) for j in alone] == [
+        ("alone", bench.QUICK_SCENARIO, bench.SHORT_STRETCH, False),
+        ("alone", bench.QUICK_SCENARIO, bench.SHORT_STRETCH, True)]
+    assert {j["pythonpath"] for j in alone if "pythonpath" in j} == {
+        j["pythonpath"] for j in BATCHES[2] if "pythonpath" in j}
+
+
+def test_the_real_time_rows_of_the_targets_are_the_medians_of_the_runs_alone(quick_report):
+    _, text = quick_report
+    (row,) = _table_rows(text, ALONE_HEADER)
+    name, stretch, each, median, ms, ref_each, ref_median, ratio, share, met = row
+    assert name == f"`{bench.QUICK_SCENARIO}`" and stretch == "120-240"
+    runs = [float(v) for v in each.split(",")]
+    assert len(runs) == bench.QUICK_ALONE_REPEATS
+    assert float(median.strip("*")) == pytest.approx(sorted(runs)[len(runs) // 2], abs=1e-3)
+    assert float(ref_median) == pytest.approx(float(ref_each), abs=1e-3)
+    dt_ms = 0.5  # en50318-2002-250's time step
+    # the real-time factor includes building the line, ms per step does not: at most dt / ms
+    assert float(median.strip("*")) <= dt_ms / float(ms) * 1.01
+    assert 0.0 < float(share) <= 101.0
+    assert met == ("**met**" if float(median.strip("*")) >= 1.0 else "**not met**")
+    # the targets table takes its real-time row from here, not from the table of the cases
+    targets = {r[0]: r[1:] for r in _table_rows(text, TARGETS_HEADER)}
+    ref, now, _, _ = targets[
+        f"`{bench.QUICK_SCENARIO}` (short stretch): real-time factor on one core >= 1"]
+    assert (float(ref), float(now)) == (float(ref_median), float(median.strip("*")))
+    ref, now, _, _ = targets[f"`{bench.QUICK_SCENARIO}` (short stretch): ms per step (the time "
+                             "step is 0.5 ms)"]
+    assert float(now) == pytest.approx(float(ms), abs=0.006)

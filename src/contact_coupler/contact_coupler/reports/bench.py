@@ -20,10 +20,12 @@ the cache): on a fresh clone the first cases would otherwise carry tens of secon
 compilation and its memory. Without the commit
 (a shallow clone) the report says so and shows no reference.
 
-After the cases: the line-length study (``en50318-2002-300``'s line repeated to more spans,
-the same stretch simulated on each) and the cost of a second pantograph (each double scenario
-and its leading pantograph alone, in turn, ``PAIR_REPEATS`` times), then the profile case
-alone: a stretch of
+With the cases, two at a time: the line-length study (``en50318-2002-300``'s line repeated to
+more spans, the same stretch simulated on each) and the cost of a second pantograph (each
+double scenario and its leading pantograph alone, in turn, ``PAIR_REPEATS`` times). Then, one
+run at a time on one core: the real-time targets' scenarios (``_alone_jobs``: each
+``ALONE_REPEATS`` times, the reference's runs between them; the real-time verdicts are on
+their medians), the vehicle and track alone, and the profile case: a stretch of
 ``en50318-2002-300`` plain, for the uncontended step time, under cProfile, and the compiled
 parts of one step timed on a captured state (a global and a local residual evaluation, a
 global and a local solve), which with the counts of the run split the step's time.
@@ -33,8 +35,9 @@ against the in-process run, the cost of recording and the viewer, the sweep thro
 
 Full run: the built-in scenarios over their whole line plus the rest above. ``--quick``:
 ``en50318-2002-250`` over the short stretch, a shorter reference and line-length study, one pair
-of short double runs, and the profile. The report goes to ``BENCHMARKS.md`` in the repository root (the nearest parent of this
-file holding a ``Makefile``) unless ``--out`` says otherwise.
+of short double runs, one run of each tree alone, and the profile. The report goes to
+``BENCHMARKS.md`` in the repository root (the nearest parent of this file holding a
+``Makefile``) unless ``--out`` says otherwise.
 Exit status: 0 written; 1 a case failed (a child crashed, or the report could not be
 written: nothing written; a run diverged: written, with the failure stated); 2 a bad command
 line.
@@ -100,6 +103,10 @@ SCALING_STRETCH = {"simulation.start_position": 60.0, "simulation.end_position":
 _PACKAGES = ("catenary_sim", "vehicle_track_sim", "contact_coupler")
 THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 MAX_PARALLEL = 2
+# the real-time targets are also measured alone, one run at a time on one core (the other
+# idle of benchmark work): ALONE_REPEATS runs of this tree, interleaved with one fewer of the
+# reference, the verdict on their median (the host is shared: a neighbour's burst slows a run)
+ALONE_REPEATS, QUICK_ALONE_REPEATS = 3, 1
 FULL_CORE_SHARE = 0.95  # CPU time / wall time of a child below which its core was shared
 PROFILE_TOP = 12
 COMPONENT_REPEATS = 30  # timings of each compiled part on the captured state
@@ -158,6 +165,9 @@ def main(argv: list[str] | None = None) -> int:
             else:
                 ref_cases = []
             done = _run_jobs(cases + ref_cases + scaling + pairs, cpus[:workers])
+            alone_jobs = _alone_jobs(args.quick, ref_path)
+            alone = [dict(r, reference="pythonpath" in j)
+                     for j, r in zip(alone_jobs, _run_jobs(alone_jobs, cpus[:1]))]
         results = done[:len(cases)]
         reference = done[len(cases):len(cases) + len(ref_cases)]
         scaled = done[len(cases) + len(ref_cases):len(cases) + len(ref_cases) + len(scaling)]
@@ -177,7 +187,7 @@ def main(argv: list[str] | None = None) -> int:
         command = "railcat bench" + (" --quick" if args.quick else "")
         text = render(results, prof, command=command, started=started, cpus=cpus,
                       workers=workers, load=load, commit=_git_commit(), vt_case=vt,
-                      reference=(reference, ref_note), scaling=scaled,
+                      reference=(reference, ref_note), scaling=scaled, alone=alone,
                       extra_sections=extra, pairs=paired)
         out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text(text, encoding="utf-8")
@@ -251,6 +261,21 @@ def _reference_tree(tmp: Path) -> tuple[str | None, str]:
 
 def _job(kind: str, scenario: str, overrides: dict) -> dict:
     return {"kind": kind, "scenario": scenario, "overrides": overrides}
+
+
+def _alone_jobs(quick: bool, ref_path: str | None) -> list[dict]:
+    """The real-time targets' scenarios (``--quick``: its short stretch), each run
+    ``ALONE_REPEATS`` times by this tree with the reference's runs between them:
+    [now, reference, now, reference, now] (without a reference, the runs of this tree)."""
+    jobs = []
+    for name in (QUICK_SCENARIO,) if quick else REFERENCE_SCENARIOS:
+        overrides = SHORT_STRETCH if quick else {}
+        repeats = QUICK_ALONE_REPEATS if quick else ALONE_REPEATS
+        for i in range(repeats):
+            jobs.append(_job("alone", name, overrides))
+            if ref_path is not None and (i < repeats - 1 or repeats == 1):
+                jobs.append(dict(_job("alone", name, overrides), pythonpath=ref_path))
+    return jobs
 
 
 def _pair_jobs(quick: bool) -> list[dict]:
@@ -713,7 +738,7 @@ def render(cases: list[dict], prof_case: dict, *, command: str, started: datetim
            cpus: list[int], workers: int, load: list[float], commit: str,
            vt_case: dict | None = None, reference: tuple[list[dict], str] = ([], ""),
            scaling: list[dict] = (), extra_sections: list[list[str]] = (),
-           pairs: list[dict] = ()) -> str:
+           pairs: list[dict] = (), alone: list[dict] = ()) -> str:
     """The text of BENCHMARKS.md from the children's results (``load``: the 1-minute load
     average before and after the runs)."""
     first = cases[0]
@@ -775,8 +800,6 @@ def render(cases: list[dict], prof_case: dict, *, command: str, started: datetim
     for r in cases:
         run = r["run"]
         name = f"`{r['scenario']}`"
-        if r["scenario"] == TARGET_SCENARIO:
-            name += f" (target RTF >= {TARGET_RTF:g}: {_status(run['rtf'])})"
         lines.append(
             f"| {name} | {r['stretch_m'][0]:g}-{r['stretch_m'][1]:g} | {run['sim_s']:.3f} "
             f"| {run['wall_s']:.1f} | {run['rtf']:.3f} | {_cpu_rtf(r):.3f} "
@@ -787,10 +810,12 @@ def render(cases: list[dict], prof_case: dict, *, command: str, started: datetim
     lines.append("")
     lines += [f"- `{r['scenario']}` stopped early: {r['failure']}" for r in cases + [prof_case]
               if r["failure"] is not None]
-    lines += _target_lines(cases, prof_case)
-    lines += _reference_lines(cases, reference, vt_case)
+    medians = _alone_medians(alone)
+    lines += _target_lines(cases, prof_case, medians)
+    lines += _alone_lines(alone, medians)
+    lines += _reference_lines(cases, reference, vt_case, medians)
     if vt_case is not None:
-        lines += _vehicle_track_lines(vt_case, cases)
+        lines += _vehicle_track_lines(vt_case, cases, medians)
     lines += _scaling_lines(scaling)
     lines += _second_pantograph_lines(pairs)
     lines += _profile_lines(prof_case)
@@ -818,7 +843,51 @@ def _cpu_share(r: dict) -> float:
     return r["cpu_s"] / r["run"]["wall_s"] if r["run"]["wall_s"] > 0 else 0.0
 
 
-def _target_lines(cases: list[dict], prof_case: dict) -> list[str]:
+def _alone_medians(alone: list[dict]) -> dict:
+    """{(scenario, reference): (median real-time factor, median ms per step, runs)} of the runs
+    alone (``_alone_jobs``)."""
+    import numpy as np
+
+    groups: dict = {}
+    for r in alone:
+        groups.setdefault((r["scenario"], r["reference"]), []).append(r)
+    return {key: (float(np.median([r["run"]["rtf"] for r in runs])),
+                  float(np.median([r["run"]["ms_per_step"] for r in runs])), runs)
+            for key, runs in groups.items()}
+
+
+def _alone_lines(alone: list[dict], medians: dict) -> list[str]:
+    """The real-time targets measured alone: each run, the median, the reference's."""
+    if not alone:
+        return []
+    n = len(medians[(alone[0]["scenario"], False)][2])
+    lines = ["## Real time, alone on one core", "",
+             "The scenarios of the real-time targets, each run "
+             f"{'once' if n == 1 else f'{n} times'} by itself on core "
+             f"{alone[0]['cpus'][0]} after the cases above, with nothing else of the benchmark "
+             "running (the other core idle of it), and the reference code's runs between this "
+             "tree's. The host is shared with other machines, whose load slows a run now and "
+             "then: the verdict is on the median.", "",
+             "| scenario | stretch [m] | real-time factor, each run | median | ms/step, median "
+             "| reference: each run | reference: median | now / reference | CPU share [%], "
+             "lowest | real-time factor >= 1 |",
+             "|---|---|---|---:|---:|---|---:|---:|---:|---|"]
+    for (name, is_ref), (rtf, ms, runs) in medians.items():
+        if is_ref:
+            continue
+        ref = medians.get((name, True))
+        share = min(_cpu_share(r) for r in runs + (ref[2] if ref else []))
+        each = ", ".join(f"{r['run']['rtf']:.3f}" for r in runs)
+        ref_each = ", ".join(f"{r['run']['rtf']:.3f}" for r in ref[2]) if ref else "-"
+        lines.append(
+            f"| `{name}` | {runs[0]['stretch_m'][0]:g}-{runs[0]['stretch_m'][1]:g} | {each} "
+            f"| **{rtf:.3f}** | {ms:.3f} | {ref_each} | {f'{ref[0]:.3f}' if ref else '-'} "
+            f"| {f'{rtf / ref[0]:.2f}' if ref else '-'} | {100 * share:.0f} "
+            f"| {_met(rtf >= TARGET_RTF)} |")
+    return lines + [""]
+
+
+def _target_lines(cases: list[dict], prof_case: dict, medians: dict) -> list[str]:
     target = [r for r in cases if r["scenario"] == TARGET_SCENARIO and not r["overrides"]]
     alone = prof_case["run"]
     goal = (f"Acceptance target: real-time factor >= {TARGET_RTF:g} for `{TARGET_SCENARIO}` on "
@@ -829,15 +898,20 @@ def _target_lines(cases: list[dict], prof_case: dict) -> list[str]:
                  f"{alone['rtf']:.3f} ({_cpu_rtf(prof_case):.3f} on CPU time)")
     if target:
         run = target[0]["run"]
-        return [f"{goal} Measured: {run['rtf']:.3f} ({run['ms_per_step']:.2f} ms per step of "
-                f"{1e3 * target[0]['dt']:.2f} ms), **{_status(run['rtf'])}**; on CPU time "
-                f"{_cpu_rtf(target[0]):.3f}, {_status(_cpu_rtf(target[0]))}. For comparison, "
-                f"{reference}.", ""]
+        by_itself = medians.get((TARGET_SCENARIO, False))
+        verdict = "" if by_itself is None else (
+            f"Measured alone on one core (the median of {len(by_itself[2])} runs, next "
+            f"section): **{by_itself[0]:.3f}** ({by_itself[1]:.2f} ms per step of "
+            f"{1e3 * target[0]['dt']:.2f} ms), **{_status(by_itself[0])}**. ")
+        return [f"{goal} {verdict}In the table above, beside another case on the other "
+                f"core: {run['rtf']:.3f} ({run['ms_per_step']:.2f} ms per step), "
+                f"{_status(run['rtf'])}; on CPU time {_cpu_rtf(target[0]):.3f}. For "
+                f"comparison, {reference}.", ""]
     return [f"{goal} The whole line is not run by `--quick`; {reference}: "
             f"**{_status(alone['rtf'])}** on that stretch.", ""]
 
 
-def _vehicle_track_lines(vt: dict, cases: list[dict]) -> list[str]:
+def _vehicle_track_lines(vt: dict, cases: list[dict], medians: dict) -> list[str]:
     r = vt["run"]
     lines = ["## The vehicle and track", "",
              f"The vehicle-track subsystem of `{vt['scenario']}` alone (10-DOF vehicle on the "
@@ -856,11 +930,14 @@ def _vehicle_track_lines(vt: dict, cases: list[dict]) -> list[str]:
     coupled = [c for c in cases if c["scenario"] == COUPLED_SCENARIO and not c["overrides"]]
     if coupled:
         c = coupled[0]["run"]
-        lines += ["", f"The whole system, `{COUPLED_SCENARIO}` (table above): real-time factor "
-                  f"**{c['rtf']:.3f}** ({_cpu_rtf(coupled[0]):.3f} on CPU time); target >= 1: "
-                  f"**{_status(c['rtf'])}**. The catenary takes almost all of it: the "
-                  "vehicle-track subsystem costs "
-                  f"{100 * r['ms_per_step'] / c['ms_per_step']:.0f} % of a coupled step."]
+        by_itself = medians.get((COUPLED_SCENARIO, False))
+        rtf, ms, where = (c["rtf"], c["ms_per_step"], "table above") if by_itself is None else (
+            by_itself[0], by_itself[1], f"alone on one core, the median of {len(by_itself[2])} "
+            f"runs; {c['rtf']:.3f} in the table above, beside another case")
+        lines += ["", f"The whole system, `{COUPLED_SCENARIO}` ({where}): real-time factor "
+                  f"**{rtf:.3f}**; target >= 1: **{_status(rtf)}**. The catenary takes almost "
+                  "all of it: the vehicle-track subsystem costs "
+                  f"{100 * r['ms_per_step'] / ms:.0f} % of a coupled step."]
     return lines + [""]
 
 
@@ -869,7 +946,7 @@ def _met(ok: bool) -> str:
 
 
 def _reference_lines(cases: list[dict], reference: tuple[list[dict], str],
-                     vt: dict | None) -> list[str]:
+                     vt: dict | None, medians: dict) -> list[str]:
     """The targets beside the reference code's figures, measured by this invocation."""
     refs, note = reference
     now = {r["scenario"]: r for r in cases}
@@ -877,7 +954,9 @@ def _reference_lines(cases: list[dict], reference: tuple[list[dict], str],
     short = " (short stretch)" if any(r["overrides"] for r in cases) else ""
     lines = ["## Targets against the reference", "",
              f"Reference: {note}. Its runs are children of this invocation, pinned and "
-             "scheduled as the cases above (two at a time), on the same scenarios and stretches"
+             "scheduled as the cases above (two at a time; for the real-time factor and the ms "
+             "per step, alone, between this tree's runs: the medians of the section above), on "
+             "the same scenarios and stretches"
              + (" with its own scenario files (without `catenary.lateral_dofs`: it solves the "
                 "lateral DOFs)" if refs else "") + ".", "",
              "| target | reference | now | now / reference | met |",
@@ -896,6 +975,19 @@ def _reference_lines(cases: list[dict], reference: tuple[list[dict], str],
     scenarios = [r["scenario"] for r in refs] or [s for s in REFERENCE_SCENARIOS if s in now]
     main_case = scenarios[0] if scenarios else TARGET_SCENARIO
     for scenario in scenarios:
+        alone_now, alone_ref = medians.get((scenario, False)), medians.get((scenario, True))
+        if alone_now is not None:  # the medians alone, not the runs beside another case
+            for i, (label, fmt, ok) in enumerate((
+                    (f"real-time factor on one core >= {TARGET_RTF:g}", "{:.3f}",
+                     lambda v: v >= TARGET_RTF),
+                    ("ms per step (the time step is 0.5 ms)", "{:.2f}", lambda v: v <= 0.5))):
+                v_now = alone_now[i]
+                v_ref = alone_ref[i] if alone_ref is not None else None
+                lines.append(f"| `{scenario}`{short}: {label} | "
+                             f"{fmt.format(v_ref) if v_ref is not None else '-'} "
+                             f"| {fmt.format(v_now)} | "
+                             f"{f'{v_now / v_ref:.2f}' if v_ref else '-'} | {_met(ok(v_now))} |")
+            continue
         row(f"`{scenario}`{short}: real-time factor on one core >= {TARGET_RTF:g}",
             lambda r: r["run"]["rtf"], lambda v: f"{v:.3f}", lambda v: v >= TARGET_RTF,
             scenario)
@@ -915,7 +1007,7 @@ def _reference_lines(cases: list[dict], reference: tuple[list[dict], str],
         lines.append(f"| vehicle-track alone (`{vt['scenario']}`): real-time factor >= "
                      f"{VT_TARGET_RTF:g} (stepping) | - | {vt['run']['rtf']:.2f} | - "
                      f"| {_met(vt['run']['rtf'] >= VT_TARGET_RTF)} |")
-    lines += ["| with the second core: real-time factor >= 2 (stretch) | - | not attempted "
+    lines += ["| with the second core: real-time factor >= 2 (stretch) | - | no two-core mode "
               "| - | **not met** |", ""]
     if not refs:
         lines += ["No reference ran, so its column is empty.", ""]
