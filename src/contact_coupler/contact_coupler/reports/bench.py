@@ -151,8 +151,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         out = args.out if args.out is not None else repo_root() / "BENCHMARKS.md"
         print(f"railcat bench: {len(cases)} case(s), {workers} at a time, each pinned to one "
-              f"of cores {', '.join(map(str, cpus[:workers]))}; then the profile alone",
-              flush=True)
+              f"of cores {', '.join(map(str, cpus[:workers]))}; then the targets and the "
+              "profile alone", flush=True)
         with tempfile.TemporaryDirectory(prefix="railcat-reference-") as tmp:
             ref_path, ref_note = _reference_tree(Path(tmp))
             # on a fresh clone the first timed cases would carry numba's compilation (tens
@@ -199,11 +199,12 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     print(f"wrote {out}", flush=True)
     status = 0
-    failed = [r["scenario"] for r in results + [prof] if r["failure"] is not None]
+    own = results + [r for r in alone if not r["reference"]] + [prof]  # this tree's runs
+    failed = [r["scenario"] for r in own if r["failure"] is not None]
     if failed:
         print(f"railcat bench: runs stopped early: {', '.join(failed)}", file=sys.stderr)
         status = 1
-    if len({r["source"] for r in results + [prof]}) > 1:
+    if len({r["source"] for r in own}) > 1:
         print("railcat bench: the runs imported different versions of the code (it changed "
               "during the benchmark); run it again on an unchanging tree", file=sys.stderr)
         status = 1
@@ -742,8 +743,9 @@ def render(cases: list[dict], prof_case: dict, *, command: str, started: datetim
     """The text of BENCHMARKS.md from the children's results (``load``: the 1-minute load
     average before and after the runs)."""
     first = cases[0]
-    sources = sorted({r["source"] for r in cases + [prof_case]})
-    shared = [r for r in cases + [prof_case] if _cpu_share(r) < FULL_CORE_SHARE]
+    own = cases + [r for r in alone if not r["reference"]] + [prof_case]  # this tree's runs
+    sources = sorted({r["source"] for r in own})
+    shared = [r for r in own if _cpu_share(r) < FULL_CORE_SHARE]
     lines = [
         "# Benchmarks",
         "",
@@ -785,7 +787,7 @@ def render(cases: list[dict], prof_case: dict, *, command: str, started: datetim
                   "versions of it, so the rows are not comparable; run it again on an "
                   "unchanging tree.", ""]
     if shared:
-        lines += [f"**The machine was busy:** {len(shared)} of the {len(cases) + 1} runs had "
+        lines += [f"**The machine was busy:** {len(shared)} of the {len(own)} runs had "
                   f"less than {100 * FULL_CORE_SHARE:.0f} % of its core (lowest "
                   f"{100 * min(_cpu_share(r) for r in shared):.0f} %), so their wall times, and "
                   "the real-time factors, are pessimistic.", ""]
@@ -808,7 +810,7 @@ def render(cases: list[dict], prof_case: dict, *, command: str, started: datetim
             f"| {run['n_unknowns']} "
             f"| {r['peak_rss_mib']:.0f} | {100 * _cpu_share(r):.0f} |")
     lines.append("")
-    lines += [f"- `{r['scenario']}` stopped early: {r['failure']}" for r in cases + [prof_case]
+    lines += [f"- `{r['scenario']}` stopped early: {r['failure']}" for r in own
               if r["failure"] is not None]
     medians = _alone_medians(alone)
     lines += _target_lines(cases, prof_case, medians)
