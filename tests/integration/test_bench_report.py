@@ -20,7 +20,7 @@ PARTS_HEADER = "| part | per trial | µs each | ms per step |"
 TARGETS_HEADER = "| target | reference | now | now / reference | met |"
 ALONE_HEADER = ("| scenario | stretch [m] | real-time factor, each run | median | ms/step, median "
                 "| reference: each run | reference: median | now / reference | CPU share [%], "
-                "lowest | real-time factor >= 1 |")
+                "lowest | host probe [ms], each run | real-time factor >= 1 |")
 SCALING_HEADER = ("| spans | line [m] | unknowns | ms/step | µs/step per 1000 unknowns "
                   "| peak RSS [MiB] | Newton it./trial | CPU share [%] |")
 
@@ -201,7 +201,7 @@ def test_the_real_time_targets_are_measured_alone_one_run_at_a_time(quick_report
 def test_the_real_time_rows_of_the_targets_are_the_medians_of_the_runs_alone(quick_report):
     _, text = quick_report
     (row,) = _table_rows(text, ALONE_HEADER)
-    name, stretch, each, median, ms, ref_each, ref_median, ratio, share, met = row
+    name, stretch, each, median, ms, ref_each, ref_median, ratio, share, probe, met = row
     assert name == f"`{bench.QUICK_SCENARIO}`" and stretch == "120-240"
     runs = [float(v) for v in each.split(",")]
     assert len(runs) == bench.QUICK_ALONE_REPEATS
@@ -211,6 +211,15 @@ def test_the_real_time_rows_of_the_targets_are_the_medians_of_the_runs_alone(qui
     # the real-time factor includes building the line, ms per step does not: at most dt / ms
     assert float(median.strip("*")) <= dt_ms / float(ms) * 1.01
     assert 0.0 < float(share) <= 101.0
+    # the host probe of each run, within the spread that the Machine section gives
+    m = re.search(r"- host speed: a fixed loop .*?took ([0-9.]+) to ([0-9.]+) ms \(([0-9.]+) "
+                  r"times the least\)", text)
+    assert m, "the host speed line is missing"
+    low, high, spread = (float(v) for v in m.groups())
+    probes = [float(v) for v in probe.split(",")]
+    assert len(probes) == len(runs)
+    assert all(low - 0.05 <= p <= high + 0.05 for p in probes) and low > 0.0
+    assert spread == pytest.approx(high / low, abs=0.01 + 0.1 / low)
     assert met == ("**met**" if float(median.strip("*")) >= 1.0 else "**not met**")
     # the targets table takes its real-time row from here, not from the table of the cases
     targets = {r[0]: r[1:] for r in _table_rows(text, TARGETS_HEADER)}

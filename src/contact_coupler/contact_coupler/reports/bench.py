@@ -20,6 +20,10 @@ the cache): on a fresh clone the first cases would otherwise carry tens of secon
 compilation and its memory. Without the commit
 (a shallow clone) the report says so and shows no reference.
 
+Every child times ``host_probe``, a fixed loop of pure Python arithmetic, before and after its
+job: the host shares its cores with other machines, and the probe's time says how fast it was
+(the report gives its spread, and the probe beside each run alone).
+
 With the cases, two at a time: the line-length study (``en50318-2002-300``'s line repeated to
 more spans, the same stretch simulated on each) and the cost of a second pantograph (each
 double scenario and its leading pantograph alone, in turn, ``PAIR_REPEATS`` times). Then, one
@@ -47,6 +51,7 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import inspect
 import json
 import os
 import platform
@@ -107,6 +112,7 @@ MAX_PARALLEL = 2
 # idle of benchmark work): ALONE_REPEATS runs of this tree, interleaved with one fewer of the
 # reference, the verdict on their median (the host is shared: a neighbour's burst slows a run)
 ALONE_REPEATS, QUICK_ALONE_REPEATS = 3, 1
+PROBE_LOOP = 200_000  # iterations of host_probe's loop: 10 to 20 ms on this machine
 FULL_CORE_SHARE = 0.95  # CPU time / wall time of a child below which its core was shared
 PROFILE_TOP = 12
 COMPONENT_REPEATS = 30  # timings of each compiled part on the captured state
@@ -115,8 +121,29 @@ COMPONENT_REPEATS = 30  # timings of each compiled part on the captured state
 # round, and a floor must not be inflated)
 LEAST_REPEATS, LEAST_ROUNDS = 100, 5
 
-_CHILD_BOOT = ("import os, sys; os.sched_setaffinity(0, {int(sys.argv[1])}); "
-               "from contact_coupler.reports.bench import _child; _child(sys.argv[2])")
+def host_probe(repeats=3, n=PROBE_LOOP):
+    """The host's own speed: the least time [ms] of ``repeats`` runs of a fixed loop of pure
+    Python arithmetic (no memory beyond the first-level cache). The host's other machines
+    share its cores' execution resources: when they are busy, this loop slows as everything
+    else does, and a run beside it tells how fast the host was at that moment."""
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        acc = 0
+        for i in range(n):
+            acc = (acc + i * 7) & 0xFFFF
+        best = min(best, time.perf_counter() - t0)
+    return 1e3 * best
+
+
+# A child: pinned to its core, the host probe, the job (its result one JSON line), the probe
+# again (a second line). The boot is this file's even when the reference's packages are on the
+# path, so the reference's runs carry the probe too.
+_CHILD_BOOT = (f"import json, os, sys, time\nPROBE_LOOP = {PROBE_LOOP}\n"
+               + inspect.getsource(host_probe) +
+               "os.sched_setaffinity(0, {int(sys.argv[1])})\nbefore = host_probe()\n"
+               "from contact_coupler.reports.bench import _child\n_child(sys.argv[2])\n"
+               "print(json.dumps({'probe_ms': [before, host_probe()]}), flush=True)\n")
 
 
 class BenchError(RuntimeError):
@@ -367,11 +394,13 @@ def _launch(job: dict, cpu: int, children: _Children) -> dict:
     finally:
         children.done(proc)
     lines = stdout.strip().splitlines()
-    if proc.returncode != 0 or not lines:
+    if proc.returncode != 0 or len(lines) < 2:
         tail = "; ".join(stderr.strip().splitlines()[-5:])
         raise BenchError(f"the {job['kind']} run of {job['scenario']} on core {cpu} exited with "
                          f"status {proc.returncode} and no result ({tail or 'no stderr'})")
-    return json.loads(lines[-1])
+    result = json.loads(lines[-2])
+    result.update(json.loads(lines[-1]))  # the probe's line after the job's
+    return result
 
 
 # --- child -------------------------------------------------------------------------------
@@ -762,6 +791,8 @@ def render(cases: list[dict], prof_case: dict, *, command: str, started: datetim
         "- threads: " + ", ".join(f"{var}={first['threads'][var]}" for var in THREAD_VARS)
         + " in every child (set by the script before numpy loads); parent environment: "
         + ", ".join(f"{var}={os.environ.get(var, 'unset')}" for var in THREAD_VARS),
+        _probe_line(own + [r for r in alone if r["reference"]] + list(reference[0])
+                    + ([vt_case] if vt_case is not None else [])),
         f"- code: {commit}; fingerprint of the imported railcat modules (sha256) "
         + (f"{sources[0]}, the same in every run" if len(sources) == 1
            else f"differs between runs: {', '.join(sources)}"),
@@ -826,6 +857,16 @@ def render(cases: list[dict], prof_case: dict, *, command: str, started: datetim
     return "\n".join(lines) + "\n"
 
 
+def _probe_line(runs: list[dict]) -> str:
+    """The spread of the host's speed over the benchmark (``host_probe`` in every run)."""
+    probes = [p for r in runs for p in r["probe_ms"]]
+    return (f"- host speed: a fixed loop of pure Python arithmetic ({PROBE_LOOP} iterations, "
+            "`bench.host_probe`), timed in each run's process before and after the run, took "
+            f"{min(probes):.1f} to {max(probes):.1f} ms ({max(probes) / min(probes):.2f} times "
+            "the least) over the benchmark's runs: the host's other machines share its cores, "
+            "and every figure below moved with its speed")
+
+
 def _concurrency(cases: list[dict], workers: int) -> str:
     cores = ", ".join(str(c) for c in sorted({r["cpus"][0] for r in cases}))
     if len(cases) == 1:
@@ -872,21 +913,23 @@ def _alone_lines(alone: list[dict], medians: dict) -> list[str]:
              "then: the verdict is on the median.", "",
              "| scenario | stretch [m] | real-time factor, each run | median | ms/step, median "
              "| reference: each run | reference: median | now / reference | CPU share [%], "
-             "lowest | real-time factor >= 1 |",
-             "|---|---|---|---:|---:|---|---:|---:|---:|---|"]
+             "lowest | host probe [ms], each run | real-time factor >= 1 |",
+             "|---|---|---|---:|---:|---|---:|---:|---:|---|---|"]
     for (name, is_ref), (rtf, ms, runs) in medians.items():
         if is_ref:
             continue
         ref = medians.get((name, True))
         share = min(_cpu_share(r) for r in runs + (ref[2] if ref else []))
         each = ", ".join(f"{r['run']['rtf']:.3f}" for r in runs)
+        probes = ", ".join(f"{sum(r['probe_ms']) / 2:.1f}" for r in runs)
         ref_each = ", ".join(f"{r['run']['rtf']:.3f}" for r in ref[2]) if ref else "-"
         lines.append(
             f"| `{name}` | {runs[0]['stretch_m'][0]:g}-{runs[0]['stretch_m'][1]:g} | {each} "
             f"| **{rtf:.3f}** | {ms:.3f} | {ref_each} | {f'{ref[0]:.3f}' if ref else '-'} "
-            f"| {f'{rtf / ref[0]:.2f}' if ref else '-'} | {100 * share:.0f} "
+            f"| {f'{rtf / ref[0]:.2f}' if ref else '-'} | {100 * share:.0f} | {probes} "
             f"| {_met(rtf >= TARGET_RTF)} |")
-    return lines + [""]
+    return lines + ["", "The host probe is the mean of `bench.host_probe` before and after each "
+                    "of this tree's runs (Machine, above): a slower probe, a slower host.", ""]
 
 
 def _target_lines(cases: list[dict], prof_case: dict, medians: dict) -> list[str]:
