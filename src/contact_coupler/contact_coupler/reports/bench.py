@@ -89,6 +89,9 @@ SCALING_SPANS, QUICK_SCALING_SPANS = (5, 10, 20, 40), (5, 10)
 SECOND_TARGET = 1.15  # two pantographs cost at most 15 % more per step than one
 SECOND_SCENARIOS = ("en50318-2002-300-double", "seed-300-double")
 PAIR_REPEATS, QUICK_PAIR_REPEATS = 5, 1  # the host is noisy: pairs spread by +-15 %
+# pairs whose ratios spread by more than this (largest over smallest) give no verdict: the
+# host's own speed moved within them (a pair below 1 has the two pantographs faster than one)
+PAIR_SPREAD_LIMIT = 1.3
 # quick: 60 m apart on five spans (the leading one from 60 m, span 3 evaluated)
 QUICK_DOUBLE = {"catenary.n_spans": 5, "simulation.start_position": 60.0,
                 "simulation.end_position": 180.0, "evaluation.first_span": 3,
@@ -1076,11 +1079,19 @@ def _second_pantograph_lines(pairs: list[dict]) -> list[str]:
              "| scenario | stretch [m] | ms/step, one | ms/step, two | two / one (each pair) "
              "| Newton it./trial, one / two | local it./trial, one / two | CPU share [%] "
              "| met |", "|---|---|---:|---:|---|---|---|---|---|"]
+    unsure = []
     for name in dict.fromkeys(r["scenario"] for r in pairs):
         rows = [r for r in pairs if r["scenario"] == name]
         two, one = rows[0::2], rows[1::2]
         ratios = [a["run"]["ms_per_step"] / b["run"]["ms_per_step"] for a, b in zip(two, one)]
         ratio = float(np.median(ratios))
+        spread = max(ratios) / min(ratios)
+        verdict = _met(ratio <= SECOND_TARGET)
+        if spread > PAIR_SPREAD_LIMIT:
+            verdict = "**no verdict**"
+            unsure.append(f"- `{name}`: its pairs spread by {spread:.2f} times (largest ratio "
+                          f"over smallest), more than {PAIR_SPREAD_LIMIT:g}: the host's speed "
+                          "moved within the pairs, and their median is no verdict.")
         ms = [float(np.median([r["run"]["ms_per_step"] for r in g])) for g in (one, two)]
         share = min(_cpu_share(r) for r in rows)
         lines.append(
@@ -1089,8 +1100,9 @@ def _second_pantograph_lines(pairs: list[dict]) -> list[str]:
             f"({', '.join(f'{q:.3f}' for q in ratios)}) "
             f"| {one[0]['newton_per_trial']:.2f} / {two[0]['newton_per_trial']:.2f} "
             f"| {one[0]['local_per_trial']:.2f} / {two[0]['local_per_trial']:.2f} "
-            f"| {100 * share:.0f} | {_met(ratio <= SECOND_TARGET)} |")
-    lines += ["", "What the second pantograph adds to a step: its Newton window (a local "
+            f"| {100 * share:.0f} | {verdict} |")
+    lines += [""] + (unsure + [""] if unsure else [])
+    lines += ["What the second pantograph adds to a step: its Newton window (a local "
               "iteration solves and evaluates each window), the iterations that the far field "
               "of either contact calls for, the column J0^-1 c of each contact node it reaches, "
               "and its pantograph (and car) model.", ""]
