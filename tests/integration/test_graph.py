@@ -60,6 +60,19 @@ def seed_pair(tmp_path_factory):
     return base / "inproc", base / "graph", graph
 
 
+def test_a_graph_run_on_a_fresh_clone_keeps_to_the_partner_timeout(tmp_path):
+    """On a fresh clone numba has compiled nothing yet: the line's first trial compiles for 20 s
+    and more, the vehicle's first step for about 4 s, and `make run` stopped at step 1 with
+    "the catenary node went silent ... within 5 s". The nodes compile their kernels before
+    they say ready, inside the start-up timeout. An empty numba cache of the run's own makes
+    every process of this run compile, as on a fresh clone."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba-cache"))
+    r = _railcat([*SEED_SHORT, "--graph", "--out", str(tmp_path / "out")], env=env)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "numba-cache").is_dir()  # the processes did compile into it
+    assert json.loads((tmp_path / "out" / "stats.json").read_text())["std_N"] is not None
+
+
 def test_graph_gives_the_in_process_time_series(seed_pair):
     """Every column of timeseries.csv (10 significant digits, so agreement to better than
     1e-9 relative), every statistic and the iteration counts are the same. The counts catch

@@ -26,7 +26,9 @@ from contact_coupler.graph.protocol import (COMMIT, COMMIT_NEXT, IMPEDANCE, NO_T
 
 class CatenaryHandler:
     def __init__(self, s):
-        from contact_coupler.ends import CatenaryEnd  # after node_common set the BLAS threads
+        # after node_common set the BLAS threads
+        from contact_coupler.ends import CatenaryEnd, compile_kernels
+        compile_kernels(s, vehicle=False)  # before ready: the first trial keeps to the timeout
         self.end = CatenaryEnd(s)
         self.n = n = len(s.train)  # pantographs: each request's blocks are n long
         # the trial fields of a COMMIT_NEXT reply without a trial (NaN: never mistaken for

@@ -21,6 +21,8 @@ settled position at t = 0.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from catenary_sim.core.model import Catenary
@@ -43,6 +45,31 @@ def static_contact_forces(s: Scenario) -> list[float]:
 def start_positions(s: Scenario) -> list[float]:
     """Each pantograph's position at t = 0 [m]."""
     return [s.simulation.start_position - m.distance for m in s.train]
+
+
+def compile_kernels(s: Scenario, catenary: bool = True, vehicle: bool = True) -> None:
+    """Compile (or load from numba's cache) the compiled kernels of a step of ``s``, on
+    throwaway copies: the catenary's time step on the line cut to at most three spans, a step
+    of the first pantograph on its car. A graph node calls this before it says ready, inside
+    the start-up timeout: on a fresh clone the first trial of the line compiles for 20 s and
+    more, the vehicle's first step for about 4 s, and the first exchange would otherwise
+    exceed the partner timeout (5 s) that every later one has. Kernel types depend on the
+    arrays' types, not their sizes, so the short line compiles what the whole one runs. Nothing
+    of the run's own ends is touched."""
+    dt = s.simulation.time_step
+    if catenary:
+        p = s.catenary
+        short = Catenary(dataclasses.replace(p, n_spans=min(p.n_spans, 3)), dt)
+        x = 0.5 * short.p.line_length
+        short.start(100.0, x)
+        z = short.contact_wire_z(x)
+        short.trial(dt, 100.0, x)  # a trial under a given force, then one with the contact law
+        short.trial(dt, 0.0, x, impedance=(z, 1e-4, s.contact.stiffness))
+        short.commit()
+        short.support_uplift()
+    if vehicle:
+        end = VehicleEnd(s, 0)
+        end.commit(dt, end.static_force)
 
 
 class CatenaryEnd:

@@ -22,7 +22,9 @@ class VehicleHandler:
     """Every pantograph of the scenario's train, each on its own car (``ends.VehicleEnd``)."""
 
     def __init__(self, s):
-        from contact_coupler.ends import VehicleEnd  # after node_common set the BLAS threads
+        # after node_common set the BLAS threads
+        from contact_coupler.ends import VehicleEnd, compile_kernels
+        compile_kernels(s, catenary=False)  # before ready: the first step keeps to the timeout
         self.ends = [VehicleEnd(s, i) for i in range(len(s.train))]
 
     def ready(self) -> dict:

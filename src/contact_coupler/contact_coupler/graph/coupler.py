@@ -50,7 +50,7 @@ from ..core.coupling import CouplingDivergence  # noqa: E402
 from ..errors import UsageError  # noqa: E402
 from ..outputs import run_and_report, scenario_record  # noqa: E402
 from ..scenario import ScenarioError  # noqa: E402
-from ..ends import Roof  # noqa: E402
+from ..ends import Roof, compile_kernels  # noqa: E402
 from ..simulation import Initial, PartnerLost, head_offset, pantograph_positions  # noqa: E402
 from . import pantograph_interface as pi  # noqa: E402
 from .line_topics import LineTopics  # noqa: E402
@@ -354,6 +354,8 @@ class ExternalTransport(RosTransport):
                  run_token: str = ""):
         self.roofs = [Roof(s, i) for i in range(len(s.train))]
         self.fixed_roof = s.vehicle_track is None
+        if not self.fixed_roof:  # the vehicle steps here: compiled before the first exchange
+            compile_kernels(s, catenary=False)
         self._predicted = None  # (z0, c) of the step being coupled, in the node's datum
         self._head_pending = None  # t of a HEAD request in flight
         self._z_wire = None
