@@ -1010,38 +1010,33 @@ def _reference_lines(cases: list[dict], reference: tuple[list[dict], str],
              "| target | reference | now | now / reference | met |",
              "|---|---:|---:|---:|---|"]
 
-    def row(label, key, fmt, ok, scenario):
-        n, r = now.get(scenario), was.get(scenario)
-        if n is None:
-            return
-        v_now, v_ref = key(n), (key(r) if r is not None else None)
+    def line(label, v_ref, v_now, fmt, ok):
         ratio = f"{v_now / v_ref:.2f}" if v_ref else "-"
         lines.append(f"| {label} | {fmt(v_ref) if v_ref is not None else '-'} | {fmt(v_now)} "
                      f"| {ratio} | {_met(ok(v_now))} |")
 
+    def row(label, key, fmt, ok, scenario):
+        n, r = now.get(scenario), was.get(scenario)
+        if n is not None:
+            line(label, key(r) if r is not None else None, key(n), fmt, ok)
+
     # the scenarios that the reference ran (without one, those it would have run)
     scenarios = [r["scenario"] for r in refs] or [s for s in REFERENCE_SCENARIOS if s in now]
     main_case = scenarios[0] if scenarios else TARGET_SCENARIO
+    # the real-time rows: (label, key of a run and index of _alone_medians' tuple, format, met)
+    timing = ((f"real-time factor on one core >= {TARGET_RTF:g}", "rtf",
+               lambda v: f"{v:.3f}", lambda v: v >= TARGET_RTF),
+              ("ms per step (the time step is 0.5 ms)", "ms_per_step",
+               lambda v: f"{v:.2f}", lambda v: v <= 0.5))
     for scenario in scenarios:
         alone_now, alone_ref = medians.get((scenario, False)), medians.get((scenario, True))
-        if alone_now is not None:  # the medians alone, not the runs beside another case
-            for i, (label, fmt, ok) in enumerate((
-                    (f"real-time factor on one core >= {TARGET_RTF:g}", "{:.3f}",
-                     lambda v: v >= TARGET_RTF),
-                    ("ms per step (the time step is 0.5 ms)", "{:.2f}", lambda v: v <= 0.5))):
-                v_now = alone_now[i]
-                v_ref = alone_ref[i] if alone_ref is not None else None
-                lines.append(f"| `{scenario}`{short}: {label} | "
-                             f"{fmt.format(v_ref) if v_ref is not None else '-'} "
-                             f"| {fmt.format(v_now)} | "
-                             f"{f'{v_now / v_ref:.2f}' if v_ref else '-'} | {_met(ok(v_now))} |")
-            continue
-        row(f"`{scenario}`{short}: real-time factor on one core >= {TARGET_RTF:g}",
-            lambda r: r["run"]["rtf"], lambda v: f"{v:.3f}", lambda v: v >= TARGET_RTF,
-            scenario)
-        row(f"`{scenario}`{short}: ms per step (the time step is 0.5 ms)",
-            lambda r: r["run"]["ms_per_step"], lambda v: f"{v:.2f}",
-            lambda v: v <= 0.5, scenario)
+        for i, (label, key, fmt, ok) in enumerate(timing):
+            label = f"`{scenario}`{short}: {label}"
+            if alone_now is not None:  # the medians alone, not the runs beside another case
+                line(label, alone_ref[i] if alone_ref is not None else None, alone_now[i],
+                     fmt, ok)
+            else:
+                row(label, lambda r, key=key: r["run"][key], fmt, ok, scenario)
     row(f"`{main_case}`{short}: Newton iterations per trial <= {NEWTON_TARGET:g}",
         lambda r: r["newton_per_trial"], lambda v: f"{v:.2f}", lambda v: v <= NEWTON_TARGET,
         main_case)
