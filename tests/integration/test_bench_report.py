@@ -219,7 +219,9 @@ def test_the_real_time_rows_of_the_targets_are_the_medians_of_the_runs_alone(qui
     probes = [float(v) for v in probe.split(",")]
     assert len(probes) == len(runs)
     assert all(low - 0.05 <= p <= high + 0.05 for p in probes) and low > 0.0
-    assert spread == pytest.approx(high / low, abs=0.01 + 0.1 / low)
+    # low and high are printed to 0.05 ms: the ratio of the printed ends is off by up to
+    # 0.05 (1 + high / low) / low, the spread itself by its rounding to 0.01
+    assert spread == pytest.approx(high / low, abs=0.006 + 0.05 * (1 + high / low) / low)
     assert met == ("**met**" if float(median.strip("*")) >= 1.0 else "**not met**")
     # the targets table takes its real-time row from here, not from the table of the cases
     targets = {r[0]: r[1:] for r in _table_rows(text, TARGETS_HEADER)}
